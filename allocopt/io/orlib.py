@@ -1,0 +1,257 @@
+"""Readers of J. E. Beasley's OR-Library formats (``data/orlib/README.md``).
+
+Two formats are supported:
+
+* ``assign*.txt`` (linear assignment): ``n``, then the ``n x n`` cost matrix row by row,
+  whitespace separated, lines wrapping freely. Read by :func:`read_assign`.
+* ``gap*.txt`` (generalised assignment): the number of problems ``P``; then for each problem
+  ``m n`` (agents, jobs), the ``m x n`` profit matrix, the ``m x n`` resource matrix and the
+  ``m`` agent capacities. Read by :func:`read_gap`; each problem is a :class:`GapInstance`.
+
+Every malformed file raises :class:`allocopt.ConfigError` naming the file, what is wrong
+and where (line and token), never a bare ``ValueError`` or ``IndexError``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from allocopt.errors import ConfigError
+from allocopt.problem import AllocationProblem
+
+__all__ = ["GapInstance", "read_assign", "read_gap", "read_gap_instance"]
+
+
+class _Tokens:
+    """The whitespace-separated tokens of a file, with their line numbers."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        try:
+            text = self.path.read_text()
+        except FileNotFoundError:
+            raise ConfigError(str(self.path), "file not found") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ConfigError(str(self.path), f"cannot read the file: {exc}") from None
+        self.tokens: list[str] = []
+        self.lines: list[int] = []
+        for lineno, line in enumerate(text.splitlines(), start=1):
+            words = line.split()
+            self.tokens.extend(words)
+            self.lines.extend([lineno] * len(words))
+        if not self.tokens:
+            raise ConfigError(str(self.path), "the file is empty (no numbers found)")
+        self.pos = 0
+
+    def where(self, index: int | None = None) -> str:
+        index = self.pos if index is None else index
+        if index >= len(self.tokens):
+            return f"{self.path}: end of file"
+        return f"{self.path}: line {self.lines[index]}, number {index + 1}"
+
+    def floats(self, count: int, what: str) -> np.ndarray:
+        """The next ``count`` tokens as floats."""
+        end = self.pos + count
+        if end > len(self.tokens):
+            raise ConfigError(
+                f"{self.path}: end of file",
+                f"expected {count} numbers for {what} but the file has only "
+                f"{len(self.tokens) - self.pos} left (wrong count of numbers)",
+                len(self.tokens),
+            )
+        chunk = self.tokens[self.pos : end]
+        try:
+            values = np.array(chunk, dtype=float)
+        except ValueError:
+            for offset, tok in enumerate(chunk):
+                try:
+                    float(tok)
+                except ValueError:
+                    raise ConfigError(
+                        self.where(self.pos + offset), f"non-numeric token in {what}", tok
+                    ) from None
+            raise  # pragma: no cover - unreachable
+        bad = ~np.isfinite(values)
+        if bad.any():
+            offset = int(np.argmax(bad))
+            raise ConfigError(
+                self.where(self.pos + offset), f"non-finite number in {what}", chunk[offset]
+            )
+        self.pos = end
+        return values
+
+    def count(self, what: str) -> int:
+        """The next token as a positive integer (a size)."""
+        index = self.pos
+        (value,) = self.floats(1, what)
+        if value != int(value) or value < 1:
+            raise ConfigError(
+                self.where(index), f"{what} must be a positive integer", self.tokens[index]
+            )
+        return int(value)
+
+    def finish(self, what: str) -> None:
+        if self.pos != len(self.tokens):
+            extra = len(self.tokens) - self.pos
+            raise ConfigError(
+                self.where(),
+                f"{extra} unexpected number(s) after {what} (wrong count of numbers)",
+                self.tokens[self.pos],
+            )
+
+
+def read_assign(path: str | Path) -> np.ndarray:
+    """Read an OR-Library linear assignment file (``assign*.txt``).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    (n, n) float array
+        The cost matrix (to be minimised).
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the problem: empty file, non-numeric token, wrong count of
+        numbers.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     f = os.path.join(d, "a.txt")
+    ...     _ = open(f, "w").write("2\\n 1 2\\n 3 4\\n")
+    ...     read_assign(f).tolist()
+    [[1.0, 2.0], [3.0, 4.0]]
+    """
+    tok = _Tokens(path)
+    n = tok.count("the matrix size n")
+    cost = tok.floats(n * n, f"the {n} x {n} cost matrix").reshape(n, n)
+    tok.finish(f"the {n} x {n} cost matrix")
+    return cost
+
+
+@dataclass(frozen=True, eq=False)
+class GapInstance:
+    """One generalised assignment problem of an OR-Library ``gap*.txt`` file.
+
+    Attributes
+    ----------
+    profit : (agents, jobs) array
+    resource : (agents, jobs) array
+    capacity : (agents,) array
+    name : str
+        ``"<file stem>-<index>"``, e.g. ``"gap1-0"`` (0-based index in the file).
+    """
+
+    profit: np.ndarray
+    resource: np.ndarray
+    capacity: np.ndarray
+    name: str = ""
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(agents, jobs)``."""
+        return self.profit.shape  # type: ignore[return-value]
+
+    def to_problem(self) -> AllocationProblem:
+        """The instance as a coalition problem (``spec/model.md`` 5.3).
+
+        Jobs are the robots (rows) and agents the tasks (columns): ``cost = -profit.T``,
+        ``capability = resource.T`` (pair-dependent), ``demand = 0``,
+        ``upper = capacity``, ``assign_all=True``. The maximised profit is
+        ``-objective``.
+
+        Examples
+        --------
+        >>> g = GapInstance(np.array([[3.0, 1.0]]), np.array([[1.0, 1.0]]), np.array([2.0]))
+        >>> p = g.to_problem()
+        >>> p.shape, p.assign_all, -p.objective_of([0, 0])
+        ((2, 1), True, 4.0)
+        """
+        return AllocationProblem(
+            -self.profit.T,
+            capability=self.resource.T,
+            demand=np.zeros(self.profit.shape[0]),
+            upper=self.capacity,
+            assign_all=True,
+        )
+
+
+def read_gap(path: str | Path) -> list[GapInstance]:
+    """Read every problem of an OR-Library generalised assignment file (``gap*.txt``).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    list of GapInstance
+        Named ``"<stem>-<i>"``, ``i`` from 0.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the problem: empty file, non-numeric token, wrong count of
+        numbers, non-positive sizes.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     f = os.path.join(d, "gapx.txt")
+    ...     _ = open(f, "w").write("1\\n1 2\\n5 6\\n1 2\\n3\\n")
+    ...     [(g.name, g.profit.tolist(), g.capacity.tolist()) for g in read_gap(f)]
+    [('gapx-0', [[5.0, 6.0]], [3.0])]
+    """
+    tok = _Tokens(path)
+    count = tok.count("the number of problems P")
+    out = []
+    for p in range(count):
+        label = f"problem {p}"
+        m = tok.count(f"the number of agents m of {label}")
+        n = tok.count(f"the number of jobs n of {label}")
+        profit = tok.floats(m * n, f"the {m} x {n} profit matrix of {label}").reshape(m, n)
+        resource = tok.floats(m * n, f"the {m} x {n} resource matrix of {label}").reshape(m, n)
+        capacity = tok.floats(m, f"the {m} capacities of {label}")
+        if (resource < 0).any() or (capacity < 0).any():
+            raise ConfigError(str(tok.path), f"{label}: resources and capacities must be >= 0")
+        out.append(GapInstance(profit, resource, capacity, name=f"{tok.path.stem}-{p}"))
+    tok.finish(f"the {count} problem(s) announced")
+    return out
+
+
+def read_gap_instance(path: str | Path, index: int) -> GapInstance:
+    """Problem ``index`` (0-based) of a GAP file, with a clear error when out of range.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     f = os.path.join(d, "g.txt")
+    ...     _ = open(f, "w").write("1\\n1 1\\n5\\n1\\n3\\n")
+    ...     read_gap_instance(f, 3)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    allocopt.errors.ConfigError: ...g.txt: instance index out of range: ... (got 3)
+    """
+    instances = read_gap(path)
+    if (
+        not isinstance(index, (int, np.integer))
+        or isinstance(index, bool)
+        or not (0 <= index < len(instances))
+    ):
+        raise ConfigError(
+            str(path),
+            f"instance index out of range: the file has {len(instances)} problem(s), "
+            f"indices 0..{len(instances) - 1}",
+            index,
+        )
+    return instances[int(index)]
