@@ -1,0 +1,38 @@
+"""allocopt: task allocation for teams of emotional robots.
+
+The public API of ``spec/interfaces.md``. Importing this package imports no solver.
+"""
+
+from __future__ import annotations
+
+from .calibrate import Calibration, calibrate
+from .cost import CostMatrices, build_problem, cost_matrices
+from .emotion import EmotionModel, StimulusTable
+from .errors import AllocoptError, ConfigError
+from .problem import STATUSES, AgentData, Allocation, AllocationProblem
+from .registry import list_formulations, make, solve
+from .scenario import Scenario, load_scenario, random_scenario
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "STATUSES",
+    "Calibration",
+    "CostMatrices",
+    "EmotionModel",
+    "Scenario",
+    "StimulusTable",
+    "build_problem",
+    "calibrate",
+    "cost_matrices",
+    "load_scenario",
+    "random_scenario",
+    "AgentData",
+    "AllocoptError",
+    "Allocation",
+    "AllocationProblem",
+    "ConfigError",
+    "list_formulations",
+    "make",
+    "solve",
+]

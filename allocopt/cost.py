@@ -1,0 +1,176 @@
+"""The cost model (eqs. 8-13, ``spec/model.md`` section 4): the one place the objective
+of an allocation is defined.
+
+Everything is array work over all (pursuer, evader) pairs at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .emotion import EmotionModel, StimulusTable
+from .problem import AgentData, AllocationProblem
+from .scenario import COST_OPTIONS, Scenario, _section
+
+__all__ = ["CostMatrices", "build_problem", "compute_costs", "cost_matrices", "minmax"]
+
+
+def minmax(x: np.ndarray) -> np.ndarray:
+    """Normalise a whole matrix to [0, 1]; a constant matrix maps to all zeros.
+
+    Examples
+    --------
+    >>> minmax(np.array([[4.0, 6.0], [4.0, 6.0]])).tolist()
+    [[0.0, 1.0], [0.0, 1.0]]
+    >>> minmax(np.full((2, 2), 3.0)).tolist()
+    [[0.0, 0.0], [0.0, 0.0]]
+    """
+    x = np.asarray(x, dtype=float)
+    lo = x.min()
+    span = x.max() - lo
+    if not span > 0:
+        return np.zeros_like(x)
+    return (x - lo) / span
+
+
+@dataclass(frozen=True, eq=False)
+class CostMatrices:
+    """The matrices of the cost model, all m x k.
+
+    Attributes
+    ----------
+    C_R : pursuit cost (eq. 10), in [0, 1] when the weights sum to 1
+    C_E : emotional cost (eq. 11), in [0, 1]; low = willing
+    cost : ``w_pursuit C_R + w_emotion C_E`` (eq. 9)
+    F : the summed ECF after the risk and reward stimuli (before normalisation)
+    distance : pursuer-evader distances
+    risk : ``cap_j - cap_i`` (signed)
+    options : the cost options used
+    """
+
+    C_R: np.ndarray
+    C_E: np.ndarray
+    cost: np.ndarray
+    F: np.ndarray
+    distance: np.ndarray
+    risk: np.ndarray
+    options: dict[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``costs --json`` document."""
+        return {"C_R": self.C_R.tolist(), "C_E": self.C_E.tolist(), "cost": self.cost.tolist()}
+
+
+def compute_costs(
+    *,
+    pursuer_pos: np.ndarray,
+    evader_pos: np.ndarray,
+    wage: np.ndarray,
+    pursuer_cap: np.ndarray,
+    evader_cap: np.ndarray,
+    reward: np.ndarray,
+    emotion: np.ndarray,
+    personality: np.ndarray,
+    model: EmotionModel,
+    stimuli: StimulusTable,
+    w_pursuit: float = 1.0,
+    w_emotion: float = 1.0,
+    w_distance: float = 0.5,
+    w_wage: float = 0.5,
+    ce_normalization: str = "minmax",
+    propensity: np.ndarray | None = None,
+) -> CostMatrices:
+    """The cost model on raw arrays (what the simulator calls at every re-allocation).
+
+    ``propensity`` (m, n) may be passed to avoid recomputing it from the personalities.
+    """
+    pursuer_pos = np.asarray(pursuer_pos, dtype=float)
+    evader_pos = np.asarray(evader_pos, dtype=float)
+    m, k = pursuer_pos.shape[0], evader_pos.shape[0]
+    diff = pursuer_pos[:, None, :] - evader_pos[None, :, :]
+    dist = np.hypot(diff[..., 0], diff[..., 1])
+    wage_m = np.broadcast_to(np.asarray(wage, dtype=float)[:, None], (m, k))
+    C_R = w_distance * minmax(dist) + w_wage * minmax(wage_m)  # eq. 10
+    risk = np.asarray(evader_cap, dtype=float)[None, :] - np.asarray(pursuer_cap, float)[:, None]
+    rew = np.broadcast_to(np.asarray(reward, dtype=float)[None, :], (m, k))
+    S_risk = minmax(risk)[..., None] * stimuli["risky_task"]  # (m, k, n)
+    S_rew = minmax(rew)[..., None] * stimuli["reward_task"]
+    pi = model.propensity(personality) if propensity is None else propensity
+    e = np.asarray(emotion, dtype=float)[:, None, :]
+    pik = pi[:, None, :]
+    F = model.ecf(model.stimulate(e, None, S_risk, propensity=pik)) + model.ecf(
+        model.stimulate(e, None, S_rew, propensity=pik))  # eqs. 11-13
+    if ce_normalization == "minmax":
+        C_E = 1.0 - minmax(F)
+    else:  # "fixed": F over its theoretical range on [0, 1]^n
+        lo, hi = model.ecf_range
+        C_E = 1.0 - np.clip((F - 2 * lo) / (2 * (hi - lo)), 0.0, 1.0)
+    cost = w_pursuit * C_R + w_emotion * C_E  # eq. 9
+    options = {"w_pursuit": w_pursuit, "w_emotion": w_emotion, "w_distance": w_distance,
+               "w_wage": w_wage, "ce_normalization": ce_normalization}
+    return CostMatrices(C_R=C_R, C_E=C_E, cost=cost, F=F, distance=dist, risk=risk,
+                        options=options)
+
+
+def cost_matrices(scenario: Scenario, **cost_options: Any) -> CostMatrices:
+    """C_R, C_E and the weighted cost of a scenario (eqs. 9-13).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    **cost_options
+        Overrides of the scenario's ``cost:`` section: ``w_pursuit``, ``w_emotion``,
+        ``w_distance``, ``w_wage``, ``ce_normalization`` (``minmax`` or ``fixed``).
+        ``w_emotion=0`` is the rational robot of section 5.2.
+
+    Examples
+    --------
+    >>> from allocopt.calibrate import table2_scenario
+    >>> c = cost_matrices(table2_scenario())
+    >>> c.C_R.tolist()
+    [[0.0, 0.0], [0.0, 0.0]]
+    >>> bool(c.C_E[0, 1] < c.C_E[0, 0] < c.C_E[1, 0] < c.C_E[1, 1])
+    True
+    """
+    opts = _section("cost", {**scenario.cost_options, **cost_options}, COST_OPTIONS)
+    return compute_costs(
+        pursuer_pos=scenario.pursuer_pos, evader_pos=scenario.evader_pos, wage=scenario.wage,
+        pursuer_cap=scenario.pursuer_cap, evader_cap=scenario.evader_cap,
+        reward=scenario.reward, emotion=scenario.emotion, personality=scenario.personality,
+        model=scenario.emotion_model, stimuli=scenario.stimuli, **opts,
+    )
+
+
+def build_problem(
+    scenario: Scenario,
+    costs: CostMatrices | None = None,
+    *,
+    current: np.ndarray | None = None,
+    assign_all: bool = False,
+    **cost_options: Any,
+) -> AllocationProblem:
+    """The coalition problem of a scenario: its cost matrix, pursuer capacities as
+    capability, evader capacities as demand (eq. 14), and the agent data the emotional
+    baselines need.
+
+    Examples
+    --------
+    >>> from allocopt import random_scenario
+    >>> p = build_problem(random_scenario(6, 2, rng=3))
+    >>> p.shape, p.agents.ecf01.shape
+    ((6, 2), (6,))
+    """
+    if costs is None:
+        costs = cost_matrices(scenario, **cost_options)
+    model = scenario.emotion_model
+    agents = AgentData(
+        ecf=model.ecf(scenario.emotion), ecf01=model.ecf01(scenario.emotion),
+        wage=scenario.wage, pursuer_cap=scenario.pursuer_cap, reward=scenario.reward,
+        evader_cap=scenario.evader_cap, distance=costs.distance,
+        current=None if current is None else np.asarray(current, dtype=int),
+    )
+    return AllocationProblem(costs.cost, capability=scenario.pursuer_cap,
+                             demand=scenario.evader_cap, assign_all=assign_all, agents=agents)

@@ -1,0 +1,279 @@
+"""The emotion model (``spec/model.md`` section 3), vectorised over any leading axes.
+
+Every method takes arrays whose *last* axis is the emotion (length n), personality
+(length 5) or PAD (length 3) axis and broadcasts over the others, so one call updates
+all robots, or all robot x stimulus pairs of the cost model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError, did_you_mean
+from .tables import EMOTIONS_3, MEHRABIAN, emotion_pad_table
+
+__all__ = ["CONVENTIONS", "PRESETS", "UPDATES", "EmotionModel"]
+
+CONVENTIONS = ("alma_printed", "stability")
+UPDATES = ("bayes", "bayes_clip")
+DECAY_TARGETS = ("resting", "zero")
+
+#: Named parameter sets. ``table2`` is not typed in: it is fitted on first use by
+#: :func:`allocopt.calibrate.table2_preset` from ``default`` (see ``spec/model.md`` 3.6).
+PRESETS: dict[str, dict[str, Any]] = {
+    "default": {"beta": 1.0, "rho": 0.5, "kappa": 1.0, "convention": "alma_printed",
+                "update": "bayes"},
+    "table2": {},  # filled lazily by calibration
+}
+
+
+def preset_parameters(name: str) -> dict[str, Any]:
+    """The parameters of a named preset (``table2`` is fitted by calibration on first use).
+
+    Examples
+    --------
+    >>> preset_parameters("default")["kappa"]
+    1.0
+    """
+    if name not in PRESETS:
+        raise ConfigError("emotion_model.preset", f"unknown preset '{name}'. "
+                          f"{did_you_mean(name, PRESETS)}", name)
+    if name == "table2":
+        from ..calibrate import table2_preset
+
+        return dict(table2_preset())
+    return dict(PRESETS[name])
+
+
+@dataclass(frozen=True, eq=False)
+class EmotionModel:
+    """Personality-driven emotion model: propensity, stimulation, ECF and decay.
+
+    Parameters
+    ----------
+    emotions : tuple of str
+        The emotion space: ``("joy", "anger", "fear")`` or the six basic emotions.
+    beta : float
+        Personality sharpness of the propensity ``pi = softmax(beta * emotion_pad @ tau)``.
+    rho : float in [0, 1]
+        Spontaneous mixing of the transition ``A = (1 - rho) I + rho 1 pi^T``.
+    kappa : float >= 0
+        Stimulus gain: ``q_k = u_k exp(kappa n pi_k S_k)``.
+    convention : {"alma_printed", "stability"}
+        Fifth OCEAN value fed to Mehrabian's regression as is (s = N), or as stability
+        (s = -N).
+    update : {"bayes", "bayes_clip"}
+        ``bayes`` conserves total intensity; ``bayes_clip`` also clips to [0, 1].
+    pad_weights : (3,) floats, sum 1
+        Weights of the ECF (eq. 4).
+    decay_base : float >= 0
+        ``decay_rate_i = decay_base (1 - 0.5 N_i)`` (eq. 6, personality-dependent).
+    decay_target : {"resting", "zero"}
+        Relax towards ``resting_intensity * pi_i`` (default) or to zero (eq. 6 literally).
+    resting_intensity : float >= 0
+
+    Examples
+    --------
+    >>> m = EmotionModel()
+    >>> e = np.array([0.8134, 0.6662, 0.6225])
+    >>> p = np.array([-0.2373, -0.6777, 0.5162, 0.7422, -0.2984])
+    >>> out = m.stimulate(e, p, np.array([0.0, 1.0, 1.0]))
+    >>> round(float(out.sum()), 6) == round(float(e.sum()), 6)   # bayes conserves intensity
+    True
+    >>> round(float(m.ecf(e)), 4)
+    0.1656
+    """
+
+    emotions: tuple[str, ...] = EMOTIONS_3
+    beta: float = 1.0
+    rho: float = 0.5
+    kappa: float = 1.0
+    convention: str = "alma_printed"
+    update: str = "bayes"
+    pad_weights: tuple[float, float, float] = (1 / 3, 1 / 3, 1 / 3)
+    decay_base: float = 0.05
+    decay_target: str = "resting"
+    resting_intensity: float = 1.0
+    emotion_pad: np.ndarray = field(init=False, repr=False)
+    _ecf_vector: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "emotions", tuple(self.emotions))
+        try:
+            pad = emotion_pad_table(self.emotions)
+        except ValueError as exc:
+            raise ConfigError("emotions", str(exc)) from None
+        w = np.asarray(self.pad_weights, dtype=float)
+        checks = [
+            ("beta", np.isfinite(self.beta), "must be finite"),
+            ("rho", 0 <= self.rho <= 1, "must be in [0, 1]"),
+            ("kappa", np.isfinite(self.kappa) and self.kappa >= 0, "must be finite and >= 0"),
+            ("decay_base", np.isfinite(self.decay_base) and self.decay_base >= 0,
+             "must be finite and >= 0"),
+            ("resting_intensity",
+             np.isfinite(self.resting_intensity) and self.resting_intensity >= 0,
+             "must be finite and >= 0"),
+        ]
+        for name, ok, rule in checks:
+            if not ok:
+                raise ConfigError(f"emotion_model.{name}", rule, getattr(self, name))
+        for name, allowed in (("convention", CONVENTIONS), ("update", UPDATES),
+                              ("decay_target", DECAY_TARGETS)):
+            if getattr(self, name) not in allowed:
+                raise ConfigError(f"emotion_model.{name}", f"must be one of {', '.join(allowed)}",
+                                  getattr(self, name))
+        if w.shape != (3,) or not np.isfinite(w).all() or (w < 0).any() or abs(w.sum() - 1) > 1e-9:
+            raise ConfigError("emotion_model.pad_weights",
+                              "must be 3 non-negative numbers summing to 1", self.pad_weights)
+        object.__setattr__(self, "pad_weights", tuple(float(x) for x in w))
+        object.__setattr__(self, "emotion_pad", pad)
+        object.__setattr__(self, "_ecf_vector", pad @ w)
+        pad.setflags(write=False)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_preset(cls, preset: str = "default", emotions: tuple[str, ...] = EMOTIONS_3,
+                    **overrides: Any) -> EmotionModel:
+        """A model from a named preset, with optional overrides.
+
+        Examples
+        --------
+        >>> EmotionModel.from_preset("default", kappa=0.5).kappa
+        0.5
+        """
+        params = preset_parameters(preset)
+        params.update(overrides)
+        return cls(emotions=tuple(emotions), **params)
+
+    @classmethod
+    def parameter_names(cls) -> list[str]:
+        """Names accepted by the constructor (and by a scenario's ``emotion_model``)."""
+        return [f.name for f in fields(cls) if f.init]
+
+    def with_params(self, **changes: Any) -> EmotionModel:
+        """A copy with some parameters changed."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self.parameter_names()}
+
+    @property
+    def n(self) -> int:
+        """Number of basic emotions."""
+        return len(self.emotions)
+
+    # ------------------------------------------------------------------ personality
+    def temperament(self, personality: np.ndarray) -> np.ndarray:
+        """PAD temperament of an OCEAN personality (Mehrabian 1996), shape (..., 3)."""
+        p = np.asarray(personality, dtype=float)
+        if self.convention == "stability":
+            p = p * np.array([1.0, 1.0, 1.0, 1.0, -1.0])
+        return p @ MEHRABIAN.T
+
+    def propensity(self, personality: np.ndarray) -> np.ndarray:
+        """``pi = softmax(beta * emotion_pad @ tau)``, shape (..., n); rows sum to 1."""
+        z = self.beta * (self.temperament(personality) @ self.emotion_pad.T)
+        z = z - z.max(axis=-1, keepdims=True)
+        ez = np.exp(z)
+        return ez / ez.sum(axis=-1, keepdims=True)
+
+    def transition(self, personality: np.ndarray) -> np.ndarray:
+        """Row-stochastic spontaneous transition ``A = (1-rho) I + rho 1 pi^T``, (..., n, n)."""
+        pi = self.propensity(personality)
+        eye = np.eye(self.n)
+        return (1 - self.rho) * eye + self.rho * pi[..., None, :]
+
+    # ------------------------------------------------------------------ stimulation
+    def stimulate(
+        self,
+        emotion: np.ndarray,
+        personality: np.ndarray | None,
+        stimulus: np.ndarray,
+        *,
+        update: str | None = None,
+        propensity: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The emotion after a stimulus (the paper's undefined ``HMM``, eqs. 5, 12, 13).
+
+        ``u = e A`` (spontaneous step), ``q = u * exp(kappa n pi S)``, result
+        ``q / sum(q) * sum(e)``; an all-zero emotion stays all-zero.
+
+        Parameters
+        ----------
+        emotion : (..., n) array
+        personality : (..., 5) array, or None when ``propensity`` is given
+        stimulus : (..., n) array, entries in [-1, 1]
+        update : {"bayes", "bayes_clip"}, optional
+            Defaults to the model's ``update``.
+        propensity : (..., n) array, optional
+            Precomputed :meth:`propensity` (saves recomputing it per stimulus).
+        """
+        e = np.asarray(emotion, dtype=float)
+        s = np.asarray(stimulus, dtype=float)
+        pi = self.propensity(personality) if propensity is None else np.asarray(propensity)
+        total = e.sum(axis=-1, keepdims=True)
+        u = (1 - self.rho) * e + self.rho * total * pi  # e @ A without forming A
+        q = u * np.exp(self.kappa * self.n * pi * s)
+        qs = q.sum(axis=-1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = np.where(qs > 0, q / np.where(qs > 0, qs, 1.0) * total, 0.0)
+        if (update or self.update) == "bayes_clip":
+            out = np.clip(out, 0.0, 1.0)
+        return out
+
+    # ------------------------------------------------------------------ ECF
+    @property
+    def ecf_vector(self) -> np.ndarray:
+        """``emotion_pad @ pad_weights``: the ECF is ``emotion @ ecf_vector`` (eq. 4)."""
+        return self._ecf_vector
+
+    @property
+    def ecf_range(self) -> tuple[float, float]:
+        """Smallest and largest ECF over emotions in [0, 1]^n."""
+        v = self._ecf_vector
+        return float(v[v < 0].sum()), float(v[v > 0].sum())
+
+    def ecf(self, emotion: np.ndarray) -> np.ndarray:
+        """Emotional cooperation factor ``f = E M w`` (eq. 4), shape (...)."""
+        return np.asarray(emotion, dtype=float) @ self._ecf_vector
+
+    def ecf01(self, emotion: np.ndarray) -> np.ndarray:
+        """The ECF rescaled to [0, 1] over its range on [0, 1]^n, clipped to [0, 1]."""
+        lo, hi = self.ecf_range
+        return np.clip((self.ecf(emotion) - lo) / (hi - lo), 0.0, 1.0)
+
+    # ------------------------------------------------------------------ decay
+    def decay_rate(self, personality: np.ndarray) -> np.ndarray:
+        """``decay_base * (1 - 0.5 N)``: more neurotic robots hold emotions longer."""
+        p = np.asarray(personality, dtype=float)
+        return self.decay_base * (1.0 - 0.5 * p[..., 4])
+
+    def resting(self, personality: np.ndarray) -> np.ndarray:
+        """The resting emotion ``resting_intensity * pi`` (zeros with ``decay_target: zero``)."""
+        pi = self.propensity(personality)
+        if self.decay_target == "zero":
+            return np.zeros_like(pi)
+        return self.resting_intensity * pi
+
+    def decay(self, emotion: np.ndarray, personality: np.ndarray, dt: float, *,
+              rest: np.ndarray | None = None, rate: np.ndarray | None = None) -> np.ndarray:
+        """Relax emotions towards the resting emotion over ``dt`` (eq. 6).
+
+        ``e <- rest + (e - rest) exp(-decay_rate dt)``. ``rest`` and ``rate`` may be
+        precomputed (they depend on personality only).
+
+        Examples
+        --------
+        >>> m = EmotionModel(decay_target="zero")
+        >>> p = np.zeros(5)
+        >>> m.decay(np.array([1.0, 0.5, 0.0]), p, dt=np.log(2) / 0.05).round(3).tolist()
+        [0.5, 0.25, 0.0]
+        """
+        e = np.asarray(emotion, dtype=float)
+        rest = self.resting(personality) if rest is None else rest
+        rate = self.decay_rate(personality) if rate is None else rate
+        factor = np.exp(-np.asarray(rate)[..., None] * dt)
+        return rest + (e - rest) * factor

@@ -1,0 +1,349 @@
+"""The allocation problem a formulation sees, and the allocation it returns.
+
+See ``spec/model.md`` sections 5.1 and 5.3. A problem is a cost matrix (``inf`` marks a
+forbidden pair), the pursuers' capability (per pursuer or per pair), each evader's
+demand (lower bound) and optional upper bound, and whether every pursuer must be assigned.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+
+__all__ = ["STATUSES", "AgentData", "Allocation", "AllocationProblem"]
+
+#: The statuses an :class:`Allocation` can carry.
+STATUSES = ("optimal", "feasible", "infeasible", "limit", "error")
+
+
+@dataclass(frozen=True, eq=False)
+class AgentData:
+    """Scenario data that the emotional baselines need beyond the cost matrix.
+
+    Every field is optional; the cost model fills all of them
+    (:func:`allocopt.cost.build_problem`).
+
+    Attributes
+    ----------
+    ecf : (m,) array
+        Current emotional cooperation factor of each pursuer (eq. 4).
+    ecf01 : (m,) array
+        The ECF rescaled to [0, 1] over its range on [0, 1]^n.
+    wage : (m,) array
+    pursuer_cap : (m,) array
+    reward : (k,) array
+    evader_cap : (k,) array
+    distance : (m, k) array
+    current : (m,) int array
+        The allocation in force before this one (evader index or -1), for
+        formulations whose willingness depends on team membership.
+    """
+
+    ecf: np.ndarray | None = None
+    ecf01: np.ndarray | None = None
+    wage: np.ndarray | None = None
+    pursuer_cap: np.ndarray | None = None
+    reward: np.ndarray | None = None
+    evader_cap: np.ndarray | None = None
+    distance: np.ndarray | None = None
+    current: np.ndarray | None = None
+
+
+def _float_array(name: str, value: Any, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(name, "must be an array of numbers", value) from None
+    if shape is not None and arr.shape != shape:
+        raise ConfigError(name, f"must have shape {shape}", arr.shape)
+    if np.isnan(arr).any():
+        raise ConfigError(name, "must not contain NaN", value)
+    return arr
+
+
+class AllocationProblem:
+    """The coalition allocation problem of ``spec/model.md`` 5.3.
+
+    .. math::
+
+        \\min \\sum_{ij} c_{ij} x_{ij} \\quad \\text{s.t.} \\quad
+        \\sum_j x_{ij} \\le 1, \\quad
+        lo_j \\le \\sum_i a_{ij} x_{ij} \\le hi_j, \\quad x_{ij} \\in \\{0, 1\\}
+
+    Parameters
+    ----------
+    cost : (m, k) array_like
+        Cost of pursuer ``i`` joining the team of evader ``j``; ``inf`` forbids the pair.
+        NaN and ``-inf`` are rejected.
+    capability : (m,) or (m, k) array_like, optional
+        What pursuer ``i`` contributes to a team (per pursuer, or per pair). Default 1.
+    demand : (k,) array_like, optional
+        The lower bound ``lo_j`` on a team's capability. Default 1 for every evader.
+    upper : (k,) array_like, optional
+        The upper bound ``hi_j``; default ``inf`` (no bound).
+    assign_all : bool, default False
+        ``True``: every pursuer joins exactly one team (``== 1``); ``False``: at most one.
+    agents : AgentData, optional
+        Extra scenario data for the emotional baselines (``ecf_auction``).
+
+    Examples
+    --------
+    >>> p = AllocationProblem([[1.0, 2.0], [3.0, 1.0]], demand=[1, 1])
+    >>> p.shape
+    (2, 2)
+    >>> p.objective_of([0, 1])
+    2.0
+    >>> p.uncovered([0, -1])
+    [1]
+    """
+
+    def __init__(
+        self,
+        cost: Any,
+        *,
+        capability: Any = None,
+        demand: Any = None,
+        upper: Any = None,
+        assign_all: bool = False,
+        agents: AgentData | None = None,
+    ):
+        cost = _float_array("cost", cost)
+        if cost.ndim != 2:
+            raise ConfigError("cost", "must be a 2-D (pursuers x evaders) matrix", cost.shape)
+        if np.isneginf(cost).any():
+            raise ConfigError("cost", "must not contain -inf (use inf to forbid a pair)", "-inf")
+        m, k = cost.shape
+        if m == 0 or k == 0:
+            raise ConfigError("cost", "must have at least one pursuer and one evader", cost.shape)
+        if capability is None:
+            capability = np.ones(m)
+        capability = _float_array("capability", capability)
+        if capability.shape not in ((m,), (m, k)):
+            raise ConfigError("capability", f"must have shape ({m},) or ({m}, {k})", capability.shape)
+        if not np.isfinite(capability).all() or (capability < 0).any():
+            raise ConfigError("capability", "must be finite and >= 0", capability.min())
+        demand = np.ones(k) if demand is None else _float_array("demand", demand, (k,))
+        if not np.isfinite(demand).all() or (demand < 0).any():
+            raise ConfigError("demand", "must be finite and >= 0", demand)
+        upper = np.full(k, np.inf) if upper is None else _float_array("upper", upper, (k,))
+        if (upper < demand).any():
+            j = int(np.argmax(upper < demand))
+            raise ConfigError(f"upper[{j}]", f"must be >= demand[{j}] = {demand[j]:g}", upper[j])
+        self.cost = cost
+        self.capability = capability
+        self.demand = demand
+        self.upper = upper
+        self.assign_all = bool(assign_all)
+        self.agents = agents if agents is not None else AgentData()
+        for arr in (self.cost, self.capability, self.demand, self.upper):
+            arr.setflags(write=False)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def one_to_one(cls, cost: Any) -> AllocationProblem:
+        """The classic assignment problem: each pursuer and each evader used at most once.
+
+        With ``m >= k`` every evader gets exactly one pursuer; with ``m < k`` every
+        pursuer gets exactly one evader (the semantics of
+        :func:`scipy.optimize.linear_sum_assignment`).
+
+        Examples
+        --------
+        >>> p = AllocationProblem.one_to_one([[4.0, 1.0, 3.0], [2.0, 0.0, 5.0]])
+        >>> p.demand.tolist(), p.assign_all
+        ([0.0, 0.0, 0.0], True)
+        """
+        cost = _float_array("cost", cost)
+        if cost.ndim != 2:
+            raise ConfigError("cost", "must be a 2-D (pursuers x evaders) matrix", cost.shape)
+        m, k = cost.shape
+        if m >= k:
+            return cls(cost, demand=np.ones(k), upper=np.ones(k))
+        return cls(cost, demand=np.zeros(k), upper=np.ones(k), assign_all=True)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(m, k)``: pursuers x evaders."""
+        return self.cost.shape  # type: ignore[return-value]
+
+    @property
+    def capability_matrix(self) -> np.ndarray:
+        """Capability as an ``(m, k)`` matrix (broadcast when given per pursuer)."""
+        m, k = self.shape
+        if self.capability.ndim == 1:
+            return np.broadcast_to(self.capability[:, None], (m, k))
+        return self.capability
+
+    @property
+    def is_one_to_one(self) -> bool:
+        """True when unit capabilities, demands <= 1 and upper bounds of 1 make this a
+        plain assignment problem."""
+        return bool(
+            np.all(self.capability == 1) and np.all(self.demand <= 1) and np.all(self.upper == 1)
+        )
+
+    # ------------------------------------------------------------------ evaluation
+    def check_assignment(self, assignment: Any) -> np.ndarray:
+        """Validate an assignment vector (length m, values -1..k-1) and return it as ints."""
+        m, k = self.shape
+        a = np.asarray(assignment)
+        if a.shape != (m,):
+            raise ConfigError("assignment", f"must have length {m}", a.shape)
+        a = a.astype(int)
+        if ((a < -1) | (a >= k)).any():
+            raise ConfigError("assignment", f"entries must be -1 or an evader index < {k}", a)
+        return a
+
+    def objective_of(self, assignment: Any) -> float:
+        """Objective recomputed from ``cost`` (``inf`` if a forbidden pair is used)."""
+        a = self.check_assignment(assignment)
+        rows = np.flatnonzero(a >= 0)
+        return float(self.cost[rows, a[rows]].sum())
+
+    def team_capability(self, assignment: Any) -> np.ndarray:
+        """The capability each evader's team reaches under ``assignment`` (length k)."""
+        a = self.check_assignment(assignment)
+        rows = np.flatnonzero(a >= 0)
+        contrib = self.capability_matrix[rows, a[rows]]
+        return np.bincount(a[rows], weights=contrib, minlength=self.shape[1])
+
+    def uncovered(self, assignment: Any, tol: float = 1e-9) -> list[int]:
+        """Evaders whose team capability is below their demand."""
+        cap = self.team_capability(assignment)
+        return [int(j) for j in np.flatnonzero(cap < self.demand - tol)]
+
+    def violations(self, assignment: Any, tol: float = 1e-9) -> list[str]:
+        """Every broken constraint of the problem, as readable strings (empty if feasible)."""
+        a = self.check_assignment(assignment)
+        out = []
+        cap = self.team_capability(a)
+        for j in np.flatnonzero(cap < self.demand - tol):
+            out.append(f"evader {j}: team capability {cap[j]:g} < demand {self.demand[j]:g}")
+        for j in np.flatnonzero(cap > self.upper + tol):
+            out.append(f"evader {j}: team capability {cap[j]:g} > upper bound {self.upper[j]:g}")
+        rows = np.flatnonzero(a >= 0)
+        bad = rows[~np.isfinite(self.cost[rows, a[rows]])]
+        out.extend(f"pursuer {i}: forbidden pair with evader {a[i]}" for i in bad)
+        if self.assign_all:
+            out.extend(f"pursuer {i}: unassigned but assign_all" for i in np.flatnonzero(a < 0))
+        return out
+
+    def is_feasible(self, assignment: Any, tol: float = 1e-9) -> bool:
+        """True when ``assignment`` satisfies every constraint."""
+        return not self.violations(assignment, tol)
+
+    def obvious_infeasibility(self) -> dict[int, str]:
+        """Evaders that no allocation can cover, with the reason (necessary conditions only).
+
+        Checks each evader alone (all pursuers allowed to join it reach its demand, and
+        the smallest capabilities allowed fit under its upper bound) and the totals.
+        An empty dict does not prove feasibility.
+        """
+        cap = np.where(np.isfinite(self.cost), self.capability_matrix, 0.0)
+        reach = cap.sum(axis=0)
+        reasons: dict[int, str] = {}
+        for j in np.flatnonzero(reach < self.demand - 1e-9):
+            reasons[int(j)] = (
+                f"all allowed pursuers together reach capability {reach[j]:g} "
+                f"< demand {self.demand[j]:g}"
+            )
+        if not reasons and self.demand.sum() > cap.max(axis=1).sum() + 1e-9:
+            total = cap.max(axis=1).sum()
+            for j in np.flatnonzero(self.demand > 0):
+                reasons[int(j)] = (
+                    f"total demand {self.demand.sum():g} exceeds total capability {total:g}"
+                )
+        if self.assign_all:
+            for i in np.flatnonzero(~np.isfinite(self.cost).any(axis=1)):
+                reasons.setdefault(-1, f"pursuer {i} must be assigned but every pair is forbidden")
+        return reasons
+
+    def __repr__(self) -> str:
+        m, k = self.shape
+        return (
+            f"AllocationProblem(m={m}, k={k}, demand_total={self.demand.sum():g}, "
+            f"assign_all={self.assign_all})"
+        )
+
+
+@dataclass
+class Allocation:
+    """The answer of a formulation.
+
+    Attributes
+    ----------
+    assignment : (m,) int array
+        For each pursuer the evader index, or -1 for none.
+    objective : float or None
+        ``sum cost[i, assignment[i]]`` recomputed from the problem's cost; None when
+        there is no allocation.
+    status : str
+        One of ``optimal``, ``feasible``, ``infeasible``, ``limit``, ``error``.
+    message : str
+    lower_bound : float or None
+        A proven lower bound on the optimum, where the formulation has one.
+    solve_time_s : float
+    formulation : str
+    info : dict
+        Extra diagnostics (``uncovered`` evaders, gaps, iteration counts, ...).
+    """
+
+    assignment: np.ndarray
+    objective: float | None
+    status: str
+    message: str = ""
+    lower_bound: float | None = None
+    solve_time_s: float = 0.0
+    formulation: str = ""
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.status not in STATUSES:
+            raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
+
+    @property
+    def teams(self) -> list[list[int]]:
+        """For each evader, the pursuers in its team."""
+        k = int(self.info.get("n_evaders", (self.assignment.max(initial=-1) + 1)))
+        return [np.flatnonzero(self.assignment == j).tolist() for j in range(k)]
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (the ``solve --json`` document)."""
+        return {
+            "formulation": self.formulation,
+            "status": self.status,
+            "message": self.message,
+            "objective": _json_float(self.objective),
+            "assignment": [int(v) for v in self.assignment],
+            "lower_bound": _json_float(self.lower_bound),
+            "solve_time_s": float(self.solve_time_s),
+            "info": _jsonable(self.info),
+        }
+
+
+def _json_float(x: float | None) -> float | None:
+    if x is None:
+        return None
+    x = float(x)
+    return x if np.isfinite(x) else None
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return _json_float(float(obj))
+    if isinstance(obj, (str, int, bool)) or obj is None:
+        return obj
+    return str(obj)

@@ -1,0 +1,138 @@
+"""The base class every formulation derives from.
+
+A formulation stores and validates its options in the constructor (so a bad option in
+a benchmark file fails before a long run starts), and does its work in :meth:`solve`.
+Subclasses implement :meth:`Formulation._solve`; the base class times the call, accepts a
+raw cost matrix as a one-to-one problem, recomputes the objective from ``cost`` and
+names the evaders left uncovered.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from allocopt.errors import ConfigError, did_you_mean
+from allocopt.options import Option
+from allocopt.problem import Allocation, AllocationProblem
+
+__all__ = ["Formulation", "Option", "Outcome", "as_problem"]
+
+
+@dataclass
+class Outcome:
+    """What :meth:`Formulation._solve` returns; the base class turns it into an Allocation.
+
+    ``assignment`` may be None when there is no allocation (status ``infeasible`` or
+    ``error``).
+    """
+
+    assignment: Any
+    status: str
+    message: str = ""
+    lower_bound: float | None = None
+    info: dict[str, Any] | None = None
+
+
+def as_problem(problem_or_cost: Any) -> AllocationProblem:
+    """Accept an :class:`AllocationProblem`, or a raw m x k cost array as a one-to-one problem."""
+    if isinstance(problem_or_cost, AllocationProblem):
+        return problem_or_cost
+    return AllocationProblem.one_to_one(problem_or_cost)
+
+
+class Formulation:
+    """Base class of allocation formulations.
+
+    Class attributes a subclass sets: ``name``, ``summary``, ``options`` (a tuple of
+    :class:`Option`), ``guarantees_capacity`` (whether a returned non-infeasible
+    allocation always meets every demand and upper bound).
+    """
+
+    name: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+    options: ClassVar[tuple[Option, ...]] = ()
+    guarantees_capacity: ClassVar[bool] = True
+
+    def __init__(self, **options: Any):
+        self.params = self.check_options(options)
+
+    # ------------------------------------------------------------------ options
+    @classmethod
+    def option_names(cls) -> list[str]:
+        return [o.name for o in cls.options]
+
+    @classmethod
+    def check_options(cls, options: dict[str, Any]) -> dict[str, Any]:
+        """Validate options against the declared ones; fill in defaults.
+
+        Raises
+        ------
+        ConfigError
+            Naming the unknown option (with a did-you-mean) or the broken rule.
+        """
+        known = {o.name: o for o in cls.options}
+        out = {}
+        for key, value in options.items():
+            if key not in known:
+                hint = did_you_mean(key, known) if known else "it takes no options"
+                raise ConfigError(f"formulation '{cls.name}'", f"unknown option '{key}'. {hint}")
+            out[key] = known[key].check(cls.name, value)
+        for o in cls.options:
+            out.setdefault(o.name, o.default)
+        return out
+
+    # ------------------------------------------------------------------ solving
+    def solve(self, problem: AllocationProblem | Any) -> Allocation:
+        """Solve ``problem`` (or a raw cost matrix, as a one-to-one problem).
+
+        Never raises for an infeasible instance: the status says so.
+        """
+        problem = as_problem(problem)
+        m, k = problem.shape
+        t0 = time.perf_counter()
+        out = self._solve(problem)
+        elapsed = time.perf_counter() - t0
+        info = dict(out.info or {})
+        info.setdefault("n_evaders", k)
+        if out.assignment is None:
+            assignment = np.full(m, -1, dtype=int)
+            objective = None
+        else:
+            assignment = problem.check_assignment(out.assignment).copy()
+            objective = problem.objective_of(assignment)
+            info["uncovered"] = problem.uncovered(assignment)
+        if out.status in ("infeasible",) and "uncovered" not in info:
+            info["uncovered"] = sorted(j for j in problem.obvious_infeasibility() if j >= 0)
+        return Allocation(
+            assignment=assignment,
+            objective=objective,
+            status=out.status,
+            message=out.message,
+            lower_bound=out.lower_bound,
+            solve_time_s=elapsed,
+            formulation=self.name,
+            info=info,
+        )
+
+    def _solve(self, problem: AllocationProblem) -> Outcome:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        opts = ", ".join(f"{k}={v!r}" for k, v in self.params.items())
+        return f"{type(self).__name__}({opts})"
+
+    # ------------------------------------------------------------------ helpers
+    @staticmethod
+    def infeasible_outcome(problem: AllocationProblem, reasons: dict[int, str]) -> Outcome:
+        """An ``infeasible`` outcome naming the evaders and why."""
+        evaders = sorted(j for j in reasons if j >= 0)
+        text = "; ".join(
+            (f"evader {j}: {why}" if j >= 0 else why) for j, why in sorted(reasons.items())
+        )
+        return Outcome(
+            None, "infeasible", f"infeasible: {text}", info={"uncovered": evaders, "reasons": reasons}
+        )
