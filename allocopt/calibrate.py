@@ -124,14 +124,15 @@ def calibrate(
     x_start = np.clip(x_start, lo, hi)
 
     def c_e(x: np.ndarray) -> np.ndarray:
-        s = scenario.replace(emotion_model=model.with_params(**dict(zip(parameters, x))))
+        params = dict(zip(parameters, x, strict=True))
+        s = scenario.replace(emotion_model=model.with_params(**params))
         return cost_matrices(s, **cost_options).C_E
 
     def resid(x: np.ndarray) -> np.ndarray:
         return (c_e(x) - target).ravel()
 
     sol = least_squares(resid, x_start, bounds=(lo, hi), xtol=1e-14, ftol=1e-14, gtol=1e-14)
-    fitted = {p: float(v) for p, v in zip(parameters, sol.x)}
+    fitted = {p: float(v) for p, v in zip(parameters, sol.x, strict=True)}
     ce = c_e(sol.x)
     diff = ce - target
     return Calibration(

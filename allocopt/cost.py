@@ -33,7 +33,9 @@ def minmax(x: np.ndarray) -> np.ndarray:
     span = x.max() - lo
     if not span > 0:
         return np.zeros_like(x)
-    return (x - lo) / span
+    out = np.subtract(x, lo)
+    out /= span
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,30 +91,44 @@ def compute_costs(
     """
     pursuer_pos = np.asarray(pursuer_pos, dtype=float)
     evader_pos = np.asarray(evader_pos, dtype=float)
-    m, k = pursuer_pos.shape[0], evader_pos.shape[0]
-    diff = pursuer_pos[:, None, :] - evader_pos[None, :, :]
-    dist = np.hypot(diff[..., 0], diff[..., 1])
-    wage_m = np.broadcast_to(np.asarray(wage, dtype=float)[:, None], (m, k))
-    C_R = w_distance * minmax(dist) + w_wage * minmax(wage_m)  # eq. 10
-    risk = np.asarray(evader_cap, dtype=float)[None, :] - np.asarray(pursuer_cap, float)[:, None]
-    rew = np.broadcast_to(np.asarray(reward, dtype=float)[None, :], (m, k))
-    S_risk = minmax(risk)[..., None] * stimuli["risky_task"]  # (m, k, n)
-    S_rew = minmax(rew)[..., None] * stimuli["reward_task"]
+    dist = np.subtract(pursuer_pos[:, 0, None], evader_pos[None, :, 0])
+    dist *= dist
+    dy = np.subtract(pursuer_pos[:, 1, None], evader_pos[None, :, 1])
+    dy *= dy
+    dist += dy
+    np.sqrt(dist, out=dist)
+    # min-max over the whole matrix of a row- or column-broadcast vector is the min-max of
+    # the vector itself; of cap_j - cap_i it is fixed by the extremes of both vectors
+    wage_n = minmax(np.asarray(wage, dtype=float))[:, None]
+    C_R = _scaled(minmax(dist), w_distance)
+    C_R += w_wage * wage_n  # eq. 10
+    pcap = np.asarray(pursuer_cap, dtype=float)
+    ecap = np.asarray(evader_cap, dtype=float)
+    risk = ecap[None, :] - pcap[:, None]
+    risk_n = minmax(risk)
+    rew_n = minmax(np.asarray(reward, dtype=float))[None, :]
     pi = model.propensity(personality) if propensity is None else propensity
-    e = np.asarray(emotion, dtype=float)[:, None, :]
-    pik = pi[:, None, :]
-    F = model.ecf(model.stimulate(e, None, S_risk, propensity=pik)) + model.ecf(
-        model.stimulate(e, None, S_rew, propensity=pik))  # eqs. 11-13
+    e = np.asarray(emotion, dtype=float)
+    update = model.update
+    F = model.ecf_after_scaled(e, pi, risk_n, stimuli["risky_task"], update=update)
+    F += model.ecf_after_scaled(e, pi, rew_n, stimuli["reward_task"], update=update)  # 11-13
     if ce_normalization == "minmax":
-        C_E = 1.0 - minmax(F)
+        C_E = minmax(F)
+        np.subtract(1.0, C_E, out=C_E)
     else:  # "fixed": F over its theoretical range on [0, 1]^n
         lo, hi = model.ecf_range
         C_E = 1.0 - np.clip((F - 2 * lo) / (2 * (hi - lo)), 0.0, 1.0)
-    cost = w_pursuit * C_R + w_emotion * C_E  # eq. 9
+    cost = w_pursuit * C_R
+    cost += w_emotion * C_E  # eq. 9
     options = {"w_pursuit": w_pursuit, "w_emotion": w_emotion, "w_distance": w_distance,
                "w_wage": w_wage, "ce_normalization": ce_normalization}
     return CostMatrices(C_R=C_R, C_E=C_E, cost=cost, F=F, distance=dist, risk=risk,
                         options=options)
+
+
+def _scaled(x: np.ndarray, w: float) -> np.ndarray:
+    x *= w
+    return x
 
 
 def cost_matrices(scenario: Scenario, **cost_options: Any) -> CostMatrices:

@@ -123,7 +123,9 @@ class AllocationProblem:
             capability = np.ones(m)
         capability = _float_array("capability", capability)
         if capability.shape not in ((m,), (m, k)):
-            raise ConfigError("capability", f"must have shape ({m},) or ({m}, {k})", capability.shape)
+            raise ConfigError(
+                "capability", f"must have shape ({m},) or ({m}, {k})", capability.shape
+            )
         if not np.isfinite(capability).all() or (capability < 0).any():
             raise ConfigError("capability", "must be finite and >= 0", capability.min())
         demand = np.ones(k) if demand is None else _float_array("demand", demand, (k,))

@@ -187,8 +187,13 @@ def _section(where: str, values: Mapping[str, Any] | None, spec: tuple[Option, .
             raise ConfigError(f"{where}.{key}", f"unknown key. {did_you_mean(str(key), known)}")
         if isinstance(value, float) and math.isnan(value):
             raise ConfigError(f"{where}.{key}", "must not be NaN", value)
-        out[key] = known[key].check("", value) if value is not None or known[key].none_ok \
-            else known[key].default
+        if value is None and not known[key].none_ok:
+            out[key] = known[key].default
+            continue
+        try:
+            out[key] = known[key].check("", value)
+        except ConfigError as exc:
+            raise ConfigError(f"{where}.{key}", exc.what, exc.got) from None
     for o in spec:
         out.setdefault(o.name, o.default)
     return out
@@ -498,7 +503,8 @@ def random_scenario(
     emotions = _emotion_space("emotions", list(emotions))
     m, k, n = int(n_pursuers), int(n_evaders), len(emotions)
     lo, hi = dist["position"]
-    for draw in range(1, max_draws + 1):
+    draw = 0
+    for draw in range(1, max_draws + 1):  # noqa: B007 - the count is recorded in meta
         ppos = rng.uniform(lo, hi, size=(m, 2))
         epos = rng.uniform(lo, hi, size=(k, 2))
         ecap = rng.integers(int(dist["evader_cap"][0]), int(dist["evader_cap"][1]), size=k,

@@ -133,6 +133,5 @@ class Formulation:
         text = "; ".join(
             (f"evader {j}: {why}" if j >= 0 else why) for j, why in sorted(reasons.items())
         )
-        return Outcome(
-            None, "infeasible", f"infeasible: {text}", info={"uncovered": evaders, "reasons": reasons}
-        )
+        info = {"uncovered": evaders, "reasons": reasons}
+        return Outcome(None, "infeasible", f"infeasible: {text}", info=info)

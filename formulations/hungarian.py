@@ -155,7 +155,8 @@ class Hungarian(Formulation):
         slot_need = min(m, cols.size)
         if ok.sum() < slot_need and problem.is_one_to_one and m >= k:
             uncovered = sorted(set(range(k)) - set(assignment[assignment >= 0].tolist()))
-            reasons = {j: "every pursuer that could take it is forbidden or used" for j in uncovered}
+            why = "every pursuer that could take it is forbidden or used"
+            reasons = {j: why for j in uncovered}
             if not (np.isfinite(problem.cost).any(axis=0)).all():
                 for j in np.flatnonzero(~np.isfinite(problem.cost).any(axis=0)):
                     reasons[int(j)] = "every pair with this evader is forbidden"

@@ -224,6 +224,85 @@ class EmotionModel:
             out = np.clip(out, 0.0, 1.0)
         return out
 
+    def ecf_after_scaled(
+        self,
+        emotion: np.ndarray,
+        propensity: np.ndarray,
+        scale: np.ndarray,
+        stimulus: np.ndarray,
+        *,
+        update: str | None = None,
+    ) -> np.ndarray:
+        """ECF of every robot after every stimulus ``scale[i, j] * stimulus``, as (m, k).
+
+        Equal to ``ecf(stimulate(emotion[:, None], None, scale[..., None] * stimulus,
+        propensity=propensity[:, None]))`` but computed without (m, k, n) temporaries:
+        the spontaneous step ``u = e A`` does not depend on the stimulus, and emotion
+        components the stimulus leaves at 0 need no exponential. This is what makes the
+        cost model cheap next to the assignment it feeds.
+
+        Parameters
+        ----------
+        emotion, propensity : (m, n) arrays
+        scale : array broadcastable to (m, k)
+        stimulus : (n,) array
+        update : {"bayes", "bayes_clip"}, optional
+
+        Examples
+        --------
+        >>> m = EmotionModel()
+        >>> rng = np.random.default_rng(0)
+        >>> e, p = rng.random((4, 3)), rng.uniform(-1, 1, (4, 5))
+        >>> sc, s = rng.random((4, 2)), np.array([0.0, 1.0, 1.0])
+        >>> pi = m.propensity(p)
+        >>> slow = m.ecf(m.stimulate(e[:, None], None, sc[..., None] * s, propensity=pi[:, None]))
+        >>> bool(np.allclose(m.ecf_after_scaled(e, pi, sc, s), slow))
+        True
+        """
+        e = np.asarray(emotion, dtype=float)
+        pi = np.asarray(propensity, dtype=float)
+        s = np.asarray(stimulus, dtype=float)
+        scale = np.asarray(scale, dtype=float)
+        total = e.sum(axis=-1)  # (m,)
+        u = (1 - self.rho) * e + self.rho * total[:, None] * pi  # (m, n): e @ A
+        v = self._ecf_vector
+        shape = np.broadcast_shapes(scale.shape, (e.shape[0], 1))
+        active = np.flatnonzero(s != 0)
+        still = np.flatnonzero(s == 0)
+        clip = (update or self.update) == "bayes_clip"
+        # q_k = u_k * exp(kappa n pi_k s_k scale); components with s_k = 0 keep q_k = u_k.
+        # Written with in-place operations: this runs on every re-allocation.
+        weights = {}
+        for q in active:
+            w = np.multiply((self.kappa * self.n * s[q]) * pi[:, q][:, None], scale)
+            w = np.broadcast_to(w, shape).copy() if w.shape != shape else w
+            np.exp(w, out=w)
+            w *= u[:, q][:, None]
+            weights[q] = w
+        den = np.empty(shape)
+        den[...] = u[:, still].sum(axis=1)[:, None]
+        for w in weights.values():
+            den += w
+        # sum(q) > 0 unless the robot's emotion is all zero (then it stays all zero)
+        ratio = np.zeros(shape)
+        np.divide(np.broadcast_to(total[:, None], shape), den, out=ratio, where=den > 0)
+        if not clip:
+            num = np.empty(shape)
+            num[...] = (u[:, still] @ v[still])[:, None]
+            for q, w in weights.items():
+                w *= v[q]
+                num += w
+            num *= ratio
+            return num
+        out = np.zeros(shape)
+        for q in range(self.n):
+            w = weights[q] if q in weights else np.broadcast_to(u[:, q][:, None], shape)
+            part = np.multiply(w, ratio)
+            np.minimum(part, 1.0, out=part)
+            part *= v[q]
+            out += part
+        return out
+
     # ------------------------------------------------------------------ ECF
     @property
     def ecf_vector(self) -> np.ndarray:

@@ -44,7 +44,8 @@ class StimulusTable:
     >>> t = StimulusTable(("joy", "anger", "fear"))
     >>> t["risky_task"].tolist()
     [0.0, 1.0, 1.0]
-    >>> StimulusTable(("joy", "anger", "fear"), {"reward_task": [0.5, 0, 0]})["reward_task"][0]
+    >>> t = StimulusTable(("joy", "anger", "fear"), {"reward_task": [0.5, 0, 0]})
+    >>> float(t["reward_task"][0])
     0.5
     """
 

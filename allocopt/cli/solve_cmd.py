@@ -1,0 +1,118 @@
+"""``allocopt solve``: one allocation from a cost matrix, a scenario or an OR-Library file."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ..errors import ConfigError
+from ..registry import get_class
+from .common import add_json_flag, emit_json, err, format_matrix, read_matrix
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "solve", help="solve one allocation problem",
+        description="Solve one allocation problem with a formulation. A --cost matrix is a "
+        "one-to-one assignment; a --scenario becomes the coalition problem of its cost model "
+        "(pursuer capacities as capability, evader capacities as demand); OR-Library GAP "
+        "instances are maximisation problems and their objective is reported as the profit.")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--cost", metavar="FILE", help="cost matrix, CSV or .npy (inf forbids)")
+    src.add_argument("--scenario", metavar="FILE", help="scenario YAML")
+    src.add_argument("--orlib-assign", metavar="FILE", help="OR-Library assignment file")
+    src.add_argument("--orlib-gap", metavar="FILE", help="OR-Library GAP file (needs --instance)")
+    p.add_argument("--instance", metavar="N", type=int, help="0-based problem index in a GAP file")
+    p.add_argument("--formulation", metavar="NAME", default="hungarian",
+                   help="formulation name (see `allocopt list`; default hungarian)")
+    p.add_argument("--option", metavar="KEY=VALUE", action="append", default=[],
+                   help="a formulation option, repeatable (values read as YAML scalars)")
+    add_json_flag(p)
+    p.set_defaults(func=run)
+
+
+def parse_options(pairs: list[str], cls: type) -> dict[str, Any]:
+    """``["time_limit=30", ...]`` -> validated options of formulation class ``cls``."""
+    opts = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key:
+            raise ConfigError("--option", "must be KEY=VALUE", pair)
+        try:
+            value = yaml.safe_load(text) if text else ""
+        except yaml.YAMLError:
+            value = text
+        opts[key.strip()] = value
+    return cls.check_options(opts) and opts
+
+
+def run(args) -> int:
+    cls = get_class(args.formulation)
+    options = parse_options(args.option, cls)
+    sense = "min"
+    source: dict[str, Any] = {}
+    if args.instance is not None and not args.orlib_gap:
+        raise ConfigError("--instance", "goes with --orlib-gap", args.instance)
+    if args.cost:
+        from ..problem import AllocationProblem
+
+        problem = AllocationProblem.one_to_one(read_matrix(args.cost))
+        source = {"cost": args.cost}
+    elif args.orlib_assign:
+        from ..io.orlib import read_assign
+        from ..problem import AllocationProblem
+
+        problem = AllocationProblem.one_to_one(read_assign(args.orlib_assign))
+        source = {"orlib_assign": args.orlib_assign}
+    elif args.orlib_gap:
+        from ..io.orlib import read_gap_instance
+
+        if args.instance is None:
+            raise ConfigError("--instance", "is required with --orlib-gap (0-based index)")
+        gap = read_gap_instance(args.orlib_gap, args.instance)
+        problem = gap.to_problem()
+        sense = "max"
+        source = {"orlib_gap": args.orlib_gap, "instance": args.instance, "name": gap.name}
+    else:
+        from ..cost import build_problem
+        from ..scenario import load_scenario
+
+        problem = build_problem(load_scenario(args.scenario))
+        source = {"scenario": args.scenario}
+    alloc = cls(**options).solve(problem)
+    doc = alloc.to_dict()
+    doc["sense"] = sense
+    doc["source"] = source
+    doc["options"] = options
+    if sense == "max":  # report the profit of the maximisation problem
+        doc["cost_objective"] = doc["objective"]
+        doc["objective"] = None if doc["objective"] is None else -doc["objective"]
+        lb = doc["lower_bound"]
+        doc["upper_bound"] = None if lb is None else -lb
+        doc["lower_bound"] = doc["objective"]  # a feasible profit bounds the maximum below
+    if args.json:
+        emit_json(doc)
+    _human(doc, problem, alloc)
+    return 0
+
+
+def _human(doc: dict, problem, alloc) -> None:
+    m, k = problem.shape
+    label = "profit" if doc["sense"] == "max" else "objective"
+    obj = doc["objective"]
+    err(f"formulation: {doc['formulation']}   problem: {m} x {k}   status: {doc['status']}",
+        f"{label}: {'-' if obj is None else f'{obj:.6g}'}   "
+        f"solve time: {doc['solve_time_s'] * 1e3:.2f} ms")
+    if doc["message"]:
+        err(f"message: {doc['message']}")
+    if alloc.info.get("uncovered"):
+        err(f"uncovered evaders: {alloc.info['uncovered']}")
+    if m <= 20 and k <= 20:
+        T = np.zeros((m, k))
+        rows = np.flatnonzero(alloc.assignment >= 0)
+        T[rows, alloc.assignment[rows]] = 1
+        err("allocation matrix T (pursuer x evader):", format_matrix(T, digits=0))
+    else:
+        err(f"assignment: {doc['assignment'][:40]}{' ...' if m > 40 else ''}")
