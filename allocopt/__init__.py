@@ -12,6 +12,7 @@ from .errors import AllocoptError, ConfigError
 from .problem import STATUSES, AgentData, Allocation, AllocationProblem
 from .registry import list_formulations, make, solve
 from .scenario import Scenario, load_scenario, random_scenario
+from .sim import PursuitResult, simulate
 
 __version__ = "0.1.0"
 
@@ -19,6 +20,7 @@ __all__ = [
     "STATUSES",
     "Calibration",
     "CostMatrices",
+    "PursuitResult",
     "EmotionModel",
     "Scenario",
     "StimulusTable",
@@ -27,6 +29,7 @@ __all__ = [
     "cost_matrices",
     "load_scenario",
     "random_scenario",
+    "simulate",
     "AgentData",
     "AllocoptError",
     "Allocation",
