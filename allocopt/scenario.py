@@ -284,6 +284,26 @@ def _emotion_model(where: str, cfg: Any, emotions: tuple[str, ...]) -> EmotionMo
         raise ConfigError(f"{where}.{field_name}", exc.what, exc.got) from None
 
 
+def _sections(model_cfg: Any, cost_cfg: Any, sim_cfg: Any, emotions: tuple[str, ...]
+              ) -> tuple[EmotionModel, dict, dict]:
+    """Validate the emotion_model, cost and simulation sections; apply the section-10 keys
+    given under ``simulation:`` to the model and the cost options they belong to."""
+    model = _emotion_model("emotion_model", model_cfg, emotions)
+    cost = _section("cost", cost_cfg, COST_OPTIONS)
+    sim = _section("simulation", sim_cfg, SIMULATION_OPTIONS)
+    overrides = {k: sim[k] for k in ("decay_base", "decay_target", "resting_intensity")
+                 if sim[k] is not None}
+    if overrides:
+        try:
+            model = model.with_params(**overrides)
+        except ConfigError as exc:
+            raise ConfigError(f"simulation.{exc.where.split('.')[-1]}", exc.what,
+                              exc.got) from None
+    if sim["ce_normalization"] is not None:
+        cost["ce_normalization"] = sim["ce_normalization"]
+    return model, cost, sim
+
+
 def scenario_from_dict(data: Any, source: str = "") -> Scenario:
     """Build a validated :class:`Scenario` from a parsed YAML mapping.
 
@@ -339,15 +359,8 @@ def _from_dict(data: Any, source: str) -> Scenario:
         if r < 0:
             raise ConfigError(f"{w}.reward", "must be >= 0", r)
         rew.append(r)
-    model = _emotion_model("emotion_model", data.get("emotion_model"), emotions)
-    cost = _section("cost", data.get("cost"), COST_OPTIONS)
-    sim = _section("simulation", data.get("simulation"), SIMULATION_OPTIONS)
-    overrides = {k: sim[k] for k in ("decay_base", "decay_target", "resting_intensity")
-                 if sim[k] is not None}
-    if overrides:
-        model = model.with_params(**overrides)
-    if sim["ce_normalization"] is not None:
-        cost["ce_normalization"] = sim["ce_normalization"]
+    model, cost, sim = _sections(data.get("emotion_model"), data.get("cost"),
+                                 data.get("simulation"), emotions)
     stim_cfg = data.get("stimuli")
     if stim_cfg is not None and not isinstance(stim_cfg, Mapping):
         raise ConfigError("stimuli", "must be a mapping of stimulus name -> values", stim_cfg)
@@ -523,11 +536,12 @@ def random_scenario(
             f"total pursuer capacity never reached total evader capacity (eq. 14) in "
             f"{max_draws} draws with {m} pursuers and {k} evaders; use more pursuers, "
             "other capacity ranges, or require_capacity=False", (m, k))
-    model = _emotion_model("emotion_model", dict(emotion_model or {}), emotions)
+    model, cost_opts, sim = _sections(dict(emotion_model or {}), dict(cost or {}),
+                                      dict(simulation or {}), emotions)
     return Scenario(
         emotions=emotions, pursuer_pos=ppos, pursuer_cap=pcap, wage=wage, emotion=emo,
         personality=per, evader_pos=epos, evader_cap=ecap, reward=rew,
-        cost_options=dict(cost or {}), emotion_model=model, simulation=dict(simulation or {}),
+        cost_options=cost_opts, emotion_model=model, simulation=sim,
         name=f"random-{m}x{k}",
         meta={"generator": "random", "seed": seed, "draws": draw,
               "distributions": {k_: list(v) for k_, v in dist.items()}},

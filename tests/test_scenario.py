@@ -199,3 +199,13 @@ def test_random_scenario_bad_arguments():
     with pytest.raises(ConfigError, match="Did you mean 'reward'"):
         random_scenario(3, 1, rewrd=(1, 2))
     assert math.isfinite(random_scenario(3, 1, reward=(5, 5)).reward[0])
+
+
+def test_random_scenario_sections_are_validated_and_applied():
+    s = random_scenario(6, 2, rng=1, simulation={"decay_target": "zero", "dt": 0.2},
+                        cost={"w_emotion": 0}, emotion_model={"preset": "table2"})
+    assert s.emotion_model.decay_target == "zero" and s.simulation["dt"] == 0.2
+    assert s.cost_options["w_emotion"] == 0.0
+    assert round(s.emotion_model.kappa, 4) == 0.6179
+    with pytest.raises(ConfigError, match="simulation.n_heading"):
+        random_scenario(6, 2, rng=1, simulation={"n_heading": 3})
