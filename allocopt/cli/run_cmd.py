@@ -1,0 +1,124 @@
+"""``allocopt run``: simulate one pursuit of a scenario with one formulation."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import yaml
+
+from ..errors import ConfigError, did_you_mean
+from .common import add_json_flag, emit_json, err
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "run", help="simulate a pursuit with re-allocation",
+        description="Simulate the pursuit of a scenario (spec/model.md section 7): allocate, "
+        "move every robot on quantised headings, re-allocate every realloc_period and after "
+        "every capture, until every evader is captured or t_max (a censored run). Figures "
+        "need the optional matplotlib extra.")
+    p.add_argument("--scenario", metavar="FILE", required=True, help="scenario YAML")
+    p.add_argument("--formulation", metavar="NAME", default="hungarian",
+                   help="formulation name (see `allocopt list`; default hungarian)")
+    p.add_argument("--seed", metavar="S", type=int, default=0,
+                   help="seed of the run's random stream (default 0; the default dynamics "
+                   "are deterministic, the seed matters with position_noise)")
+    p.add_argument("--option", metavar="KEY=VALUE", action="append", default=[],
+                   help="a formulation option, repeatable (values read as YAML scalars)")
+    p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="sim",
+                   help="a simulation key overriding the scenario's (dt, t_max, n_headings, "
+                   "repulsion, capture_rule, switch_penalty, position_noise, ...), repeatable")
+    p.add_argument("--cost", metavar="KEY=VALUE", action="append", default=[],
+                   help="a cost option overriding the scenario's (w_emotion=0 is the rational "
+                   "robot), repeatable")
+    p.add_argument("--plot", metavar="PNG", help="write the trajectory figure")
+    p.add_argument("--emotions-plot", metavar="PNG", dest="emotions_plot",
+                   help="write the emotion and ECF traces")
+    p.add_argument("--animate", metavar="GIF", help="write an animated GIF of the run")
+    p.add_argument("--frames", metavar="N", type=int, default=200,
+                   help="at most N frames in the GIF (default 200)")
+    p.add_argument("--history", action="store_true",
+                   help="include the allocation history in the JSON document")
+    add_json_flag(p)
+    p.set_defaults(func=run)
+
+
+def parse_pairs(flag: str, pairs: list[str]) -> dict[str, Any]:
+    """``["dt=0.05", "repulsion=all"]`` -> ``{"dt": 0.05, "repulsion": "all"}`` (YAML scalars).
+
+    Examples
+    --------
+    >>> parse_pairs("--set", ["dt=0.05", "repulsion=all", "object_stimuli=true"])
+    {'dt': 0.05, 'repulsion': 'all', 'object_stimuli': True}
+    """
+    out: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError(flag, "must be KEY=VALUE", pair)
+        try:
+            value = yaml.safe_load(text) if text.strip() else None
+        except yaml.YAMLError:
+            value = text
+        if isinstance(value, (dict, list)):
+            raise ConfigError(f"{flag} {key}", "must be a single value", text)
+        out[key] = value
+    return out
+
+
+def run(args) -> int:
+    from ..scenario import SIMULATION_OPTIONS, load_scenario
+    from ..sim import EXTRA_OPTIONS, simulate
+
+    figures = [(flag, path) for flag, path in (("--plot", args.plot),
+                                               ("--emotions-plot", args.emotions_plot),
+                                               ("--animate", args.animate)) if path]
+    if figures:  # fail before a long run, not after it
+        from ..plot import require_matplotlib
+
+        for flag, _ in figures:
+            require_matplotlib(flag if flag != "--animate" else "animate")
+    if args.frames < 1:
+        raise ConfigError("--frames", "must be >= 1", args.frames)
+    if args.seed < 0:
+        raise ConfigError("--seed", "must be >= 0", args.seed)
+    scenario = load_scenario(args.scenario)
+    sim_opts = parse_pairs("--set", args.sim)
+    keys = [o.name for o in (*SIMULATION_OPTIONS, *EXTRA_OPTIONS)]
+    for key in sim_opts:
+        if key not in keys:
+            raise ConfigError(f"--set {key}", "unknown simulation key (cost options go to "
+                              f"--cost, formulation options to --option). "
+                              f"{did_you_mean(key, keys)}")
+    result = simulate(scenario, args.formulation, seed=args.seed,
+                      cost=parse_pairs("--cost", args.cost),
+                      formulation_options=parse_pairs("--option", args.option),
+                      record=bool(figures), **sim_opts)
+    written = {}
+    if args.plot:
+        from ..plot import plot_trajectories
+
+        plot_trajectories(result, args.plot)
+        written["plot"] = args.plot
+    if args.emotions_plot:
+        from ..plot import plot_emotions
+
+        plot_emotions(result, args.emotions_plot, emotions=scenario.emotions)
+        written["emotions_plot"] = args.emotions_plot
+    if args.animate:
+        from ..plot import animate
+
+        animate(result, args.animate, max_frames=args.frames)
+        written["animate"] = args.animate
+    if args.json:
+        doc = result.to_dict(history=args.history)
+        doc["scenario"] = args.scenario
+        if written:
+            doc["figures"] = written
+        emit_json(doc)
+    err(f"scenario: {args.scenario} ({scenario.m} pursuers, {scenario.k} evaders)",
+        result.summary())
+    for key, path in written.items():
+        err(f"wrote {key.replace('_', ' ')}: {path}")
+    return 0
