@@ -414,3 +414,31 @@ def test_section52_scenario_runs_emotional_and_rational():
     emo = simulate(s, "hungarian")
     rat = simulate(s, "hungarian", cost={"w_emotion": 0})
     assert emo.status == rat.status == "terminated"
+
+
+# ---------------------------------------------------------------------- kinematics vs naive
+@pytest.mark.parametrize("k,m", [(3, 4), (40, 300), (7, 1)])
+def test_repulsion_matches_naive_forces(k, m):
+    rng = np.random.default_rng(k * 1000 + m)
+    E, P = rng.uniform(0, 20, (k, 2)), rng.uniform(0, 20, (m, 2))
+    P[0] = E[0]                                   # a coincident pair
+    dirs, s = kin.headings(8), 0.1
+    cand = E[:, None, :] + s * dirs[None]         # (k, h, 2)
+    d = np.linalg.norm(cand[:, :, None, :] - P[None, None], axis=3)
+    naive = (1.0 / np.maximum(d, kin.MIN_DISTANCE)).sum(axis=2) * 2.0
+    got = kin.repulsion_all(E, P, s, dirs, force_scale=2.0)
+    np.testing.assert_allclose(got, naive, rtol=1e-9)
+    # team repulsion: pursuer i chases evader i % k
+    tj = np.arange(m) % k
+    off = P - E[tj]
+    team = kin.repulsion_team(off @ dirs.T, (off * off).sum(1), tj, s, k, 2.0)
+    dt_ = np.linalg.norm(cand[tj] - P[:, None, :], axis=2)           # (m, h)
+    expect = np.zeros((k, 8))
+    np.add.at(expect, tj, 2.0 / np.maximum(dt_, kin.MIN_DISTANCE))
+    np.testing.assert_allclose(team, expect, rtol=1e-6)
+    # attraction: the chosen heading is the nearest candidate
+    step = rng.uniform(0.05, 0.2, m)
+    q = kin.attraction_headings(off, step, dirs)
+    dp = np.linalg.norm(P[:, None, :] + step[:, None, None] * dirs[None] - E[tj][:, None],
+                        axis=2)
+    np.testing.assert_allclose(dp[np.arange(m), q], dp.min(axis=1), rtol=1e-12)

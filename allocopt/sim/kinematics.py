@@ -1,8 +1,8 @@
 """Pursuit kinematics as pure array functions (``spec/model.md`` section 7).
 
 Every function works on all agents at once; none loops over agents or pairs. The only
-Python loop is over the ``h`` candidate headings in :func:`repulsion_all` (a small
-constant, 8 by default), which keeps the temporaries at ``(k, m)`` instead of
+Python loop is over cache-sized blocks of evaders in the large-problem path of
+:func:`repulsion_all`, which keeps the temporaries at ``(h, block m)`` instead of
 ``(k, h, m, 2)``.
 
 Geometry used throughout: for an agent at ``x`` stepping ``s`` along the unit heading
@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "BLOCK_ELEMENTS",
+    "FUSED_LIMIT",
     "MIN_DISTANCE",
     "TIE_RTOL",
     "attraction_headings",
@@ -141,14 +143,25 @@ def repulsion_team(offset_dirs: np.ndarray, rr: np.ndarray, target: np.ndarray,
     return out
 
 
+#: Up to this many (evader, pursuer, heading) triples, :func:`repulsion_all` scores every
+#: heading in one fused (k, m, h) computation (few numpy calls: small teams are bound by
+#: call overhead); above it, it loops over headings and evader blocks with in-place
+#: (h, block m) buffers that stay in cache (large teams are bound by memory traffic).
+FUSED_LIMIT = 1 << 12
+#: Work-buffer size (elements, ``block * m * h``) of one evader block in the blocked path.
+BLOCK_ELEMENTS = 1 << 15
+
+
 def repulsion_all(evader_pos: np.ndarray, pursuer_pos: np.ndarray, evader_step: float,
-                  dirs: np.ndarray, force_scale: float = 1.0,
-                  out: np.ndarray | None = None) -> np.ndarray:
+                  dirs: np.ndarray, force_scale: float = 1.0) -> np.ndarray:
     """Repulsion of every heading of every evader from *all* pursuers (eq. 16), (k, h).
 
-    Used for evaders without a team and for the option ``repulsion: all``. Loops over the
-    ``h`` headings (a small constant) with ``(k, m)`` work buffers updated in place:
-    ``d^2 = |e - p|^2 + 2 s (e - p) . u_q + s^2``.
+    Used for evaders without a team and for the option ``repulsion: all``. Computes
+    ``d^2 = |e - p|^2 + 2 s (e - p) . u_q + s^2`` for every (evader, pursuer, heading):
+    in one fused ``(k, m, h)`` array for small problems, otherwise on cache-sized blocks
+    of evaders, every heading of a block by one matrix product of the ``(h, 3)``
+    coefficients ``[2 s u_x, 2 s u_y, 1]`` with the ``(3, block m)`` rows
+    ``[dx, dy, |e - p|^2 + s^2]``, then in place (never a ``(k, h, m, 2)`` temporary).
 
     Examples
     --------
@@ -159,28 +172,47 @@ def repulsion_all(evader_pos: np.ndarray, pursuer_pos: np.ndarray, evader_step: 
     1
     """
     k, m, h = evader_pos.shape[0], pursuer_pos.shape[0], dirs.shape[0]
-    res = np.empty((k, h)) if out is None else out
     if k == 0 or m == 0:
-        res[...] = 0.0
-        return res
-    dx = evader_pos[:, 0:1] - pursuer_pos[None, :, 0]
-    dy = evader_pos[:, 1:2] - pursuer_pos[None, :, 1]
-    base = dx * dx
-    base += dy * dy
-    base += evader_step * evader_step
-    buf = np.empty_like(base)
-    tmp = np.empty_like(base)
-    ones = np.ones(m)
+        return np.zeros((k, h))
+    s2 = evader_step * evader_step
     two_s = 2.0 * evader_step
-    for q in range(h):
-        np.multiply(dx, two_s * dirs[q, 0], out=buf)
-        np.multiply(dy, two_s * dirs[q, 1], out=tmp)
-        buf += tmp
-        buf += base
-        np.maximum(buf, _MIN_D2, out=buf)
-        np.sqrt(buf, out=buf)
-        np.divide(1.0, buf, out=buf)
-        res[:, q] = buf @ ones
+    if k * m * h <= FUSED_LIMIT:
+        off = evader_pos[:, None, :] - pursuer_pos[None, :, :]          # (k, m, 2)
+        d2 = off @ (two_s * dirs.T)                                      # (k, m, h)
+        d2 += (np.einsum("kmi,kmi->km", off, off) + s2)[:, :, None]
+        np.maximum(d2, _MIN_D2, out=d2)
+        np.sqrt(d2, out=d2)
+        np.divide(1.0, d2, out=d2)
+        res = d2.sum(axis=1)
+    else:
+        # per block of evaders: rows [dx, dy, |e-p|^2 + s^2] (3, b*m), all headings at
+        # once by one matrix product with [2 s u_x, 2 s u_y, 1] (h, 3), then in place
+        coef = np.empty((h, 3))
+        coef[:, :2] = two_s * dirs
+        coef[:, 2] = 1.0
+        res = np.empty((k, h))
+        b = max(1, BLOCK_ELEMENTS // (m * h))
+        M = np.empty((3, b * m))
+        G = np.empty((h, b * m))
+        ones = np.ones(m)
+        px, py = pursuer_pos[:, 0], pursuer_pos[:, 1]
+        for lo in range(0, k, b):
+            hi = min(k, lo + b)
+            w = (hi - lo) * m
+            X = M[0, :w].reshape(hi - lo, m)
+            Y = M[1, :w].reshape(hi - lo, m)
+            B = M[2, :w].reshape(hi - lo, m)
+            np.subtract(evader_pos[lo:hi, 0:1], px, out=X)
+            np.subtract(evader_pos[lo:hi, 1:2], py, out=Y)
+            np.multiply(X, X, out=B)
+            B += Y * Y
+            B += s2
+            g = G[:, :w]
+            np.matmul(coef, M[:, :w], out=g)
+            np.maximum(g, _MIN_D2, out=g)
+            np.sqrt(g, out=g)
+            np.divide(1.0, g, out=g)
+            res[lo:hi] = (g.reshape(h, hi - lo, m) @ ones).T
     if force_scale != 1.0:
         res *= force_scale
     return res

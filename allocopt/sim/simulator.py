@@ -176,6 +176,9 @@ class PursuitSimulator:
         lo, hi = model.ecf_range
         self.ecf_lo, self.ecf_span = lo, hi - lo
         self.evader_step = o["v_e"] * o["dt"]
+        self._speed_base = o["v_e"] + 0.5 * (o["v_p"] - o["v_e"])
+        self._speed_gain = 0.5 * (o["v_p"] - o["v_e"])
+        self._radius2 = o["capture_radius"] ** 2
         self.n_steps = max(1, int(math.ceil(o["t_max"] / o["dt"] - 1e-9)))
         st = s.stimuli
         self.s_success = st["pursuit_success"]
@@ -278,7 +281,10 @@ class PursuitSimulator:
         team_size = np.bincount(tj, minlength=self.k)
         self.idle_time += (self.m - ai.size) * dt
         self.uncovered_time += int(np.count_nonzero(free & (team_size == 0))) * dt
-        step_p = self.pursuer_speed()[ai] * dt
+        # ECF-dependent speed v_e + (v_p - v_e)(0.5 + 0.5 ecf01), assigned pursuers only
+        f01 = (self.emotion[ai] @ self.ecf_vector - self.ecf_lo) / self.ecf_span
+        np.minimum(np.maximum(f01, 0.0, out=f01), 1.0, out=f01)
+        step_p = (self._speed_base + self._speed_gain * f01) * dt
         # --- scores against start-of-step positions (simultaneous moves)
         off = P[ai] - E[tj]                      # (a, 2): own evader only
         od = off @ self.dirs.T                   # (a, h)
@@ -300,9 +306,16 @@ class PursuitSimulator:
         E[fj] += self.evader_step * self.dirs[qe]
         self.distance[ai] += step_p
         self.step_index += 1
-        # --- capture (eq. 17)
-        newly = kin.capture_mask(P, E, a, self.captured, o["capture_radius"], o["capture_rule"],
-                                 self.scenario.pursuer_cap, self.scenario.evader_cap)
+        # --- capture (eq. 17): a team member within the radius after the move
+        if o["capture_rule"] == "any":
+            new_off = P[ai] - E[tj]
+            near = np.einsum("ij,ij->i", new_off, new_off) <= self._radius2
+            newly = np.zeros(self.k, dtype=bool)
+            newly[tj[near]] = True
+        else:
+            newly = kin.capture_mask(P, E, a, self.captured, o["capture_radius"],
+                                     o["capture_rule"], self.scenario.pursuer_cap,
+                                     self.scenario.evader_cap)
         # --- decay towards the resting emotion (eq. 6)
         self.emotion *= self.decay_factor
         self.emotion += self.decay_offset
