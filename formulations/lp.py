@@ -55,6 +55,7 @@ evaders (:func:`formulations.milp.diagnose_infeasible`).
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -473,10 +474,12 @@ class LPRelaxation(Formulation):
             return Outcome(np.full(m, -1), "optimal", "no allowed pair and no demand", 0.0)
         prog = self._program(problem)
         info: dict[str, Any] = {"compile_count": self.compile_count}
+        t0 = time.perf_counter()
         try:
             prog.problem.solve(solver=self.params["solver"], warm_start=self.params["warm_start"])
         except cp.error.SolverError as exc:
             return Outcome(None, "error", f"LP solver failed: {exc}", info=info)
+        info["lp_time_s"] = time.perf_counter() - t0
         status = prog.problem.status
         info["lp_status"] = status
         if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
@@ -501,6 +504,7 @@ class LPRelaxation(Formulation):
         mu = np.zeros(k)
         if prog.demand_con is not None and prog.demand_con.dual_value is not None:
             mu[prog.need] = np.abs(np.asarray(prog.demand_con.dual_value, dtype=float))
+        t0 = time.perf_counter()
         a = repair(
             problem,
             X,
@@ -510,6 +514,7 @@ class LPRelaxation(Formulation):
             neighbours=self.params["neighbours"],
             int_tol=int_tol,
         )
+        info["repair_time_s"] = time.perf_counter() - t0
         if a is None:
             fb = MILP(time_limit=self.params["fallback_time_limit"]).solve(problem)
             info["fallback"] = f"milp: {fb.status}"
