@@ -442,3 +442,31 @@ def test_repulsion_matches_naive_forces(k, m):
     dp = np.linalg.norm(P[:, None, :] + step[:, None, None] * dirs[None] - E[tj][:, None],
                         axis=2)
     np.testing.assert_allclose(dp[np.arange(m), q], dp.min(axis=1), rtol=1e-12)
+
+
+def test_progress_callable_called_after_every_allocation():
+    calls = []
+    r = simulate(rand(6, 3, 8), progress=lambda t, c, k: calls.append((t, c, k)))
+    assert len(calls) == len(r.history)
+    assert calls[0] == (0.0, 0, 3)
+
+
+def test_object_stimuli_on_the_rising_edge_only():
+    # a pursuer of capacity 1 meets an evader of capacity 5 within sense_radius
+    s = scenario([(0, 0)], [(3, 0)], pcap=[1], ecap=[5],
+                 simulation={"t_max": 1.0, "decay_base": 0.0, "object_stimuli": True,
+                             "capture_radius": 0.01})
+    off = simulate(s, record=True, object_stimuli=False).trajectory.emotion
+    on = simulate(s, record=True).trajectory.emotion
+    np.testing.assert_array_equal(on[0], off[0])
+    assert on[1, 0, 2] > off[1, 0, 2]                       # fear up after the first step
+    np.testing.assert_array_equal(on[2:], np.broadcast_to(on[1], on[2:].shape))
+
+
+@pytest.mark.parametrize("name", ["hungarian", "lp", "milp", "flow", "greedy", "ecf_auction"])
+def test_every_formulation_drives_a_run(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = simulate(rand(8, 3, 9, t_max=30.0), name)
+    assert r.formulation == name and r.history[0]["trigger"] == "initial"
+    assert r.status in ("terminated", "truncated")
