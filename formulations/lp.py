@@ -69,55 +69,6 @@ __all__ = ["LPRelaxation", "repair"]
 
 
 # ---------------------------------------------------------------------------- DP cover
-def _best_team(
-    cost: np.ndarray, cap: np.ndarray, demand: float, upper: float, maxcap: int
-) -> tuple[list[int] | None, float]:
-    """Min-cost subset with ``demand <= sum(cap) <= upper`` (integer caps, costs >= 0).
-
-    Returns (indices into ``cost``, total) or (None, inf). Only the cheapest
-    ``ceil(demand / v)`` candidates of each capability value ``v`` can appear in a minimal
-    cover, so the knapsack runs over at most a few dozen items.
-    """
-    if demand <= 1e-9:
-        return [], 0.0
-    if cost.size == 0:
-        return None, np.inf
-    order = np.lexsort((cost, cap))
-    cs = cap[order]
-    rank = np.arange(cs.size) - np.searchsorted(cs, cs, side="left")
-    keep = order[(rank < np.ceil(demand / np.maximum(cs, 1))) & (cs > 0)]
-    lo = int(np.ceil(demand - 1e-9))
-    size = lo + maxcap
-    hi = size - 1 if not np.isfinite(upper) else int(min(np.floor(upper + 1e-9), size - 1))
-    if lo > hi or keep.size == 0:
-        return None, np.inf
-    inf = float("inf")
-    dp = [inf] * size
-    dp[0] = 0.0
-    kc = cost[keep].tolist()
-    ka = cap[keep].astype(int).tolist()
-    takes = []
-    for c, a in zip(kc, ka, strict=True):
-        took = 0
-        for s in range(size - 1, a - 1, -1):
-            v = dp[s - a] + c
-            if v < dp[s]:
-                dp[s] = v
-                took |= 1 << s
-        takes.append(took)
-    window = dp[lo : hi + 1]
-    total = min(window)
-    if total == inf:
-        return None, inf
-    s = lo + window.index(total)
-    out = []
-    for t in range(len(ka) - 1, -1, -1):
-        if takes[t] >> s & 1:
-            out.append(int(keep[t]))
-            s -= ka[t]
-    return out, total
-
-
 def _integer_case(problem: AllocationProblem, max_states: int = 4000) -> int | None:
     """``max capability`` when the DP repair applies, else None."""
     fin = np.isfinite(problem.cost)
@@ -138,6 +89,42 @@ def _integer_case(problem: AllocationProblem, max_states: int = 4000) -> int | N
     return max(maxcap, 1)
 
 
+def _dp_cover(
+    items: list[tuple[float, int, int]], demand: float, upper: float, maxcap: int
+) -> tuple[list[int] | None, float]:
+    """0/1 knapsack cover: items (cost, cap, id); min cost with demand <= sum cap <= upper."""
+    if demand <= 1e-9:
+        return [], 0.0
+    lo = int(np.ceil(demand - 1e-9))
+    size = lo + maxcap
+    hi = size - 1 if upper == float("inf") else int(min(np.floor(upper + 1e-9), size - 1))
+    if lo > hi or not items:
+        return None, float("inf")
+    inf = float("inf")
+    dp = [inf] * size
+    dp[0] = 0.0
+    takes = []
+    for c, a, _ in items:
+        took = 0
+        for s in range(size - 1, a - 1, -1):
+            v = dp[s - a] + c
+            if v < dp[s]:
+                dp[s] = v
+                took |= 1 << s
+        takes.append(took)
+    window = dp[lo : hi + 1]
+    total = min(window)
+    if total == inf:
+        return None, inf
+    s = lo + window.index(total)
+    out = []
+    for t in range(len(items) - 1, -1, -1):
+        if takes[t] >> s & 1:
+            out.append(items[t][2])
+            s -= items[t][1]
+    return out, total
+
+
 def _repair_integer(
     problem: AllocationProblem,
     pi: np.ndarray,
@@ -148,62 +135,100 @@ def _repair_integer(
 ) -> np.ndarray | None:
     m, k = problem.shape
     C = problem.cost
-    A = np.rint(problem.capability_matrix)
-    d, u = problem.demand, problem.upper
+    A = np.rint(problem.capability_matrix).astype(int)
+    d, u = problem.demand.tolist(), problem.upper.tolist()
     fin = np.isfinite(C)
     Cp = C + pi[:, None]
-    assign = np.full(m, -1, dtype=int)
-    # 1. price-guided construction
-    for j in np.lexsort((np.arange(k), -(mu * d))):
-        pool = np.flatnonzero((assign < 0) & fin[:, j])
-        sel, _ = _best_team(Cp[pool, j], A[pool, j], d[j], u[j], maxcap)
-        if sel is None:
-            return None
-        assign[pool[sel]] = j
-    version = np.zeros(k, dtype=int)
+    Ct, Cpt = C.T.tolist(), Cp.T.tolist()
+    # per evader and capability value: allowed pursuers sorted by true and by priced cost
+    groups: list[list[tuple[int, list[int], list[int]]]] = []
+    for j in range(k):
+        rows = np.flatnonzero(fin[:, j] & (A[:, j] > 0))
+        g = []
+        for v in np.unique(A[rows, j]).tolist():
+            ids = rows[A[rows, j] == v]
+            g.append(
+                (
+                    int(v),
+                    ids[np.argsort(C[ids, j], kind="stable")].tolist(),
+                    ids[np.argsort(Cp[ids, j], kind="stable")].tolist(),
+                )
+            )
+        groups.append(g)
+    owner = [-1] * m
+    members: list[list[int]] = [[] for _ in range(k)]
+
+    def best(j: int, priced: bool, own: bool) -> tuple[list[int] | None, float]:
+        if d[j] <= 1e-9:
+            return [], 0.0
+        cost = Cpt[j] if priced else Ct[j]
+        items = []
+        for v, by_cost, by_priced in groups[j]:
+            need = -(-int(np.ceil(d[j] - 1e-9)) // v)
+            for i in by_priced if priced else by_cost:
+                o = owner[i]
+                if o == -1 or (own and o == j):
+                    items.append((cost[i], v, i))
+                    need -= 1
+                    if need == 0:
+                        break
+        return _dp_cover(items, d[j], u[j], maxcap)
+
+    def set_team(j: int, ids: list[int]) -> None:
+        for i in members[j]:
+            owner[i] = -1
+        members[j] = list(ids)
+        for i in ids:
+            owner[i] = j
 
     def team_cost(j: int) -> float:
-        return float(C[assign == j, j].sum())
+        col = Ct[j]
+        return sum(col[i] for i in members[j])
+
+    version = [0] * k
 
     def reopt(j: int) -> bool:
-        members = np.flatnonzero(assign == j)
-        pool = np.flatnonzero(((assign < 0) | (assign == j)) & fin[:, j])
-        sel, total = _best_team(C[pool, j], A[pool, j], d[j], u[j], maxcap)
-        if sel is not None and total < C[members, j].sum() - 1e-9:
-            assign[members] = -1
-            assign[pool[sel]] = j
+        sel, total = best(j, False, True)
+        if sel is not None and total < team_cost(j) - 1e-9:
+            set_team(j, sel)
             version[j] += 1
             return True
         return False
 
+    # 1. price-guided construction
+    for j in np.lexsort((np.arange(k), -(mu * problem.demand))).tolist():
+        sel, _ = best(j, True, False)
+        if sel is None:
+            return None
+        set_team(j, sel)
     # 2. single-team re-optimisation
     for j in range(k):
         reopt(j)
     # 3. pairwise re-optimisation
     ratio = np.where(fin, C / np.maximum(A, 1e-12), np.inf)
     nb = min(neighbours, m)
-    cheap = np.argsort(ratio, axis=0, kind="stable")[:nb]
+    cheap = np.argsort(ratio, axis=0, kind="stable")[:nb].T.tolist()
     seen: set[tuple[int, int, int, int]] = set()
     for _ in range(rounds):
         changed = False
         for j in range(k):
-            for j2 in sorted(set(assign[cheap[:, j]].tolist()) - {-1, j}):
+            for j2 in sorted({owner[i] for i in cheap[j]} - {-1, j}):
                 a, b = min(j, j2), max(j, j2)
-                key = (a, b, int(version[a]), int(version[b]))
+                key = (a, b, version[a], version[b])
                 if key in seen:
                     continue
                 seen.add(key)
                 before = team_cost(j) + team_cost(j2)
-                saved = assign.copy()
-                assign[(assign == j) | (assign == j2)] = -1
+                saved = (members[j][:], members[j2][:])
+                set_team(j, [])
+                set_team(j2, [])
                 ok = True
                 for jj in (j, j2):
-                    pool = np.flatnonzero((assign < 0) & fin[:, jj])
-                    sel, _ = _best_team(Cp[pool, jj], A[pool, jj], d[jj], u[jj], maxcap)
+                    sel, _ = best(jj, True, False)
                     if sel is None:
                         ok = False
                         break
-                    assign[pool[sel]] = jj
+                    set_team(jj, sel)
                 if ok:
                     reopt(j)
                 if ok and team_cost(j) + team_cost(j2) < before - 1e-9:
@@ -211,10 +236,13 @@ def _repair_integer(
                     version[j2] += 1
                     changed = True
                 else:
-                    assign[:] = saved
+                    set_team(j, [])
+                    set_team(j2, [])
+                    set_team(j, saved[0])
+                    set_team(j2, saved[1])
         if not changed:
             break
-    return assign
+    return np.array(owner, dtype=int)
 
 
 def _repair_general(
