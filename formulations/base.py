@@ -49,13 +49,17 @@ class Formulation:
 
     Class attributes a subclass sets: ``name``, ``summary``, ``options`` (a tuple of
     :class:`Option`), ``guarantees_capacity`` (whether a returned non-infeasible
-    allocation always meets every demand and upper bound).
+    allocation always meets every demand and upper bound) and ``capacity_teams``
+    (whether every team it forms reaches its evader's demand).
     """
 
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
     options: ClassVar[tuple[Option, ...]] = ()
     guarantees_capacity: ClassVar[bool] = True
+    #: Every team it forms reaches its evader's demand (evaders may still wait uncovered);
+    #: the simulator's ``capture_rule: team_capacity`` is meaningful only with these.
+    capacity_teams: ClassVar[bool] = True
 
     def __init__(self, **options: Any):
         self.params = self.check_options(options)

@@ -89,6 +89,7 @@ class MinCostFlow(Formulation):
     name = "flow"
     summary = "Team-size quotas as min-cost flow (network simplex)"
     guarantees_capacity = False
+    capacity_teams = False
     options = (
         Option("fill_spare", False, bool, "spare pursuers join evaders with room"),
         Option(

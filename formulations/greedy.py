@@ -85,6 +85,7 @@ class Greedy(Formulation):
     name = "greedy"
     summary = "Rational instantaneous greedy auction: cheapest free pair first"
     guarantees_capacity = True
+    capacity_teams = False  # spec/model.md 7: team_capacity capture warns with greedy
     options = ()
 
     def _solve(self, problem: AllocationProblem) -> Outcome:

@@ -119,6 +119,7 @@ class Hungarian(Formulation):
     name = "hungarian"
     summary = "Exact min-cost assignment with evader slots"
     guarantees_capacity = False
+    capacity_teams = False
     options = (
         Option("unbalanced", "native", str, "how to treat m != k", choices=("native", "virtual")),
         Option("fill_spare", True, bool, "give spare pursuers extra slots"),
@@ -167,7 +168,15 @@ class Hungarian(Formulation):
                 problem, {-1: f"pursuers {bad.tolist()} cannot be assigned to an allowed evader"}
             )
         if problem.is_one_to_one:
-            msg = "optimal assignment"
-        else:
-            msg = "optimal for the slot-expanded assignment (team capacity not guaranteed)"
+            return Outcome(assignment, "optimal", "optimal assignment", info=info)
+        reasons = problem.obvious_infeasibility()
+        if reasons:
+            # No allocation can meet the demands: say so, but keep the slot assignment as
+            # the best effort TA_P chases with (the paper ignores capacity in section 5.1).
+            out = self.infeasible_outcome(problem, reasons)
+            out.assignment = assignment
+            out.message += "; the slot assignment is returned as a best effort"
+            out.info = {**info, **(out.info or {})}
+            return out
+        msg = "optimal for the slot-expanded assignment (team capacity not guaranteed)"
         return Outcome(assignment, "optimal", msg, info=info)

@@ -138,15 +138,13 @@ def _infeasible_cases():
 def test_infeasible_is_a_status(name, case):
     p, evaders = _infeasible_cases()[case]
     a = allocopt.solve(p, name)
-    if name == "hungarian" and a.status != "infeasible":
-        # hungarian does not guarantee capacity: it reports the uncovered evaders instead
-        assert a.info["uncovered"] == p.uncovered(a.assignment)
-        assert a.info["uncovered"], "an infeasible demand must be reported"
-        return
     assert a.status == "infeasible", (a.status, a.message)
     assert a.message
     if evaders is not None:
-        assert set(evaders) <= set(a.info["uncovered"])
+        # evaders named as uncovered, or as the reason no allocation exists (hungarian
+        # keeps its slot assignment as a best effort and names both)
+        named = set(a.info["uncovered"]) | {j for j in a.info.get("reasons", {}) if j >= 0}
+        assert set(evaders) <= named
 
 
 def test_ecf_auction_nobody_willing_is_a_result():

@@ -115,3 +115,14 @@ def test_table2_default_preset_allocation():
     c = allocopt.cost_matrices(table2_scenario())
     a = allocopt.solve(c.cost, "hungarian")
     assert a.assignment.tolist() == [1, 0]  # pursuer 1 (the extravert) takes evader 2
+
+
+def test_obviously_infeasible_coalition_keeps_the_slot_assignment_as_best_effort():
+    from allocopt.calibrate import table2_scenario
+
+    s = table2_scenario("table2")
+    p = allocopt.build_problem(s)  # evader 2 needs 10, the two pursuers reach 8
+    a = allocopt.solve(p, "hungarian")
+    assert a.status == "infeasible" and "evader 1" in a.message
+    assert a.assignment.tolist() == [1, 0]  # TA_P still chases, as the paper does
+    assert a.objective == pytest.approx(p.objective_of(a.assignment))

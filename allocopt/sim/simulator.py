@@ -192,7 +192,7 @@ class PursuitSimulator:
         o = self.options
         if o["capture_rule"] == "team_capacity":
             cls = type(self.formulation)
-            if not getattr(cls, "guarantees_capacity", True) or self.formulation_name == "greedy":
+            if not getattr(cls, "capacity_teams", True):
                 warnings.warn(
                     f"capture_rule 'team_capacity' with formulation '{self.formulation_name}', "
                     "which does not guarantee team capacity: some evaders may never be "
