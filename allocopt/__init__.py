@@ -9,6 +9,7 @@ from .calibrate import Calibration, calibrate
 from .cost import CostMatrices, build_problem, cost_matrices
 from .emotion import EmotionModel, StimulusTable
 from .errors import AllocoptError, ConfigError
+from .experiment import ExperimentResult, run_experiment
 from .problem import STATUSES, AgentData, Allocation, AllocationProblem
 from .registry import list_formulations, make, solve
 from .scenario import Scenario, load_scenario, random_scenario
@@ -22,6 +23,7 @@ __all__ = [
     "CostMatrices",
     "PursuitResult",
     "EmotionModel",
+    "ExperimentResult",
     "Scenario",
     "StimulusTable",
     "build_problem",
@@ -29,6 +31,7 @@ __all__ = [
     "cost_matrices",
     "load_scenario",
     "random_scenario",
+    "run_experiment",
     "simulate",
     "AgentData",
     "AllocoptError",
