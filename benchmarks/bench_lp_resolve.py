@@ -60,7 +60,7 @@ def main() -> int:
     )
     for m, k in SIZES:
         p = random_coalition(m, k, int(rng.integers(2**31)))
-        f = allocopt.make("lp")
+        f = allocopt.make("lp", column_generation="off")  # the cached DPP program is measured
         first = f.solve(p)
         re_lp, re_all, direct, diffs = [], [], [], []
         for _ in range(REPEATS):

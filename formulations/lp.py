@@ -9,6 +9,16 @@ the instance, keyed by the structure (shape, capability, demand, upper, assign_a
 mask): a re-solve with a new cost matrix of the same structure only sets the parameter and
 calls the solver (``compile_count`` counts the programs built).
 
+Large problems (more than ``cg_threshold`` allowed pairs, option ``column_generation``) are
+solved by **column generation** instead: the LP over each pursuer's ``cg_columns`` cheapest
+evaders and each evader's cheapest pursuers up to twice its demand, then every allowed pair
+is priced with the duals and those of negative reduced cost are added, until none is left
+(the restricted optimum is then the LP optimum). Each round compiles a small program; the
+whole LP at 1000 x 200 is 200,000 variables, where an interior-point solve alone takes
+about 8 s, against about 0.5 s for the three rounds of 10,000 columns. The bound reported
+is the Lagrangian bound of the final duals (valid whatever their accuracy), capped by the
+restricted LP value.
+
 The LP value is reported as ``lower_bound`` (recomputed from the cost). If the LP optimum
 is integral (within ``int_tol``) it is the integer optimum: status ``optimal``. Otherwise the
 **repair heuristic** below builds a feasible integer allocation: status ``feasible`` with
@@ -393,10 +403,34 @@ class _Program:
             self.demand_con = cm.evader[need] @ x >= problem.demand[need]
             cons.append(self.demand_con)
         capped = np.flatnonzero(np.isfinite(problem.upper))
+        self.capped = capped
+        self.upper_con = None
         if capped.size:
-            cons.append(cm.evader[capped] @ x <= problem.upper[capped])
+            self.upper_con = cm.evader[capped] @ x <= problem.upper[capped]
+            cons.append(self.upper_con)
         self.problem = cp.Problem(cp.Minimize(self.c @ x), cons)
         assert self.problem.is_dpp()
+
+    def duals(self, m: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """cvxpy's duals ``(y_pursuer (m,), y_demand (k,), y_upper (k,))``.
+
+        cvxpy's Lagrangian adds ``+y (lhs - rhs)`` for ``lhs <= rhs`` and ``lhs == rhs``
+        and ``+y (rhs - lhs)`` for ``lhs >= rhs``, so the reduced cost of pair ``(i, j)``
+        is ``c_ij + y_p[i] - a_ij y_d[j] + a_ij y_u[j]``.
+        """
+        def val(con, size, idx=None):
+            out = np.zeros(size)
+            if con is None or con.dual_value is None:
+                return out
+            v = np.asarray(con.dual_value, dtype=float).reshape(-1)
+            if idx is None:
+                out[:] = v
+            else:
+                out[idx] = v
+            return out
+
+        return (val(self.pursuer_con, m), val(self.demand_con, k, self.need),
+                val(self.upper_con, k, self.capped))
 
 
 def _structure_key(problem: AllocationProblem) -> tuple:
@@ -466,6 +500,12 @@ class LPRelaxation(Formulation):
         Option("neighbours", 3, int, "cheapest pursuers naming neighbour teams", low=1),
         Option("fallback_time_limit", 10.0, float, "MILP fallback seconds", low=0, low_open=True),
         Option("max_cached", 4, int, "compiled programs kept", low=1),
+        Option("column_generation", "auto", str, "price out pairs instead of one full LP",
+               choices=("auto", "on", "off")),
+        Option("cg_threshold", 5_000, int, "allowed pairs above which 'auto' generates columns",
+               low=0),
+        Option("cg_columns", 10, int, "cheapest evaders per pursuer in the first LP", low=1),
+        Option("cg_max_rounds", 30, int, "column generation rounds at most", low=1),
     )
 
     def __init__(self, **options: Any):
@@ -491,6 +531,112 @@ class LPRelaxation(Formulation):
         prog.c.value = prog.cm.cost
         return prog
 
+    def _solve_full(self, problem: AllocationProblem, info: dict):
+        """The LP over every allowed pair, with the cached DPP program.
+
+        Returns ``(X, bound, pi, mu, exact)``, None when infeasible, or the cvxpy status
+        string when the solver gave no solution.
+        """
+        import cvxpy as cp
+
+        m, k = problem.shape
+        prog = self._program(problem)
+        prog.problem.solve(solver=self.params["solver"], warm_start=self.params["warm_start"])
+        status = prog.problem.status
+        info["lp_status"] = status
+        if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+            return None
+        if prog.x.value is None:
+            return status
+        cm = prog.cm
+        xv = np.clip(prog.x.value, 0.0, 1.0)
+        X = np.zeros((m, k))
+        X[cm.rows, cm.cols] = xv
+        y_p, y_d, _ = prog.duals(m, k)
+        return X, float(cm.cost @ xv), np.abs(y_p), np.abs(y_d), True
+
+    def _initial_columns(self, problem: AllocationProblem) -> np.ndarray:
+        """Boolean (m, k) mask: each pursuer's ``cg_columns`` cheapest allowed evaders, and
+        each evader's cheapest pursuers until their capability reaches twice its demand."""
+        m, k = problem.shape
+        fin = np.isfinite(problem.cost)
+        cost = np.where(fin, problem.cost, np.inf)
+        mask = np.zeros((m, k), dtype=bool)
+        c = min(k, self.params["cg_columns"])
+        near = np.argpartition(cost, c - 1, axis=1)[:, :c] if c < k else np.tile(np.arange(k),
+                                                                               (m, 1))
+        mask[np.arange(m)[:, None], near] = True
+        order = np.argsort(cost, axis=0, kind="stable")  # per evader, cheapest first
+        capm = np.where(fin, problem.capability_matrix, 0.0)
+        cum = np.cumsum(np.take_along_axis(capm, order, axis=0), axis=0)
+        # keep the cheapest pursuers up to (and including) the one reaching 2 x demand
+        before = np.vstack([np.zeros((1, k)), cum[:-1]])
+        take = before < 2.0 * problem.demand[None, :]
+        rows = order[take]
+        cols = np.broadcast_to(np.arange(k), (m, k))[take]
+        mask[rows, cols] = True
+        return mask & fin
+
+    def _solve_columns(self, problem: AllocationProblem, info: dict):
+        """The same LP by column generation: solve over a subset of pairs, price every
+        allowed pair with the duals, add those of negative reduced cost, repeat.
+
+        At convergence (no negative reduced cost) the restricted optimum is the LP optimum.
+        The reported bound is the smaller of the restricted LP value and the Lagrangian
+        bound of the final duals, ``-sum(y_p) + d . y_d - U . y_u + sum_ij min(0, rc_ij)``
+        (over allowed pairs, with ``0 <= x_ij <= 1``), which is a valid lower bound on the
+        0/1 optimum for any duals of the right signs: approximate interior-point duals, or
+        stopping at ``cg_max_rounds``, cannot make it invalid.
+        """
+        import cvxpy as cp
+
+        m, k = problem.shape
+        fin = np.isfinite(problem.cost)
+        capm = problem.capability_matrix
+        cost = np.where(fin, problem.cost, 0.0)
+        mask = self._initial_columns(problem)
+        scale = 1.0 + float(np.abs(cost).max(initial=0.0))
+        tol = 1e-7 * scale
+        rounds = 0
+        while True:
+            rounds += 1
+            sub = AllocationProblem(np.where(mask, problem.cost, np.inf),
+                                    capability=problem.capability, demand=problem.demand,
+                                    upper=problem.upper, assign_all=problem.assign_all)
+            prog = _Program(sub, coalition_matrices(sub))
+            self.compile_count += 1
+            prog.problem.solve(solver=self.params["solver"])
+            status = prog.problem.status
+            info["lp_status"] = status
+            if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) or prog.x.value is None:
+                if mask.sum() == fin.sum():
+                    return None if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) else status
+                # the restricted program is too small: take every allowed pair
+                info["cg_fallback"] = "restricted LP infeasible; full column set"
+                mask = fin.copy()
+                continue
+            y_p, y_d, y_u = prog.duals(m, k)
+            rc = cost + y_p[:, None] + capm * (y_u - y_d)[None, :]
+            add = fin & ~mask & (rc < -tol)
+            if not add.any() or rounds >= self.params["cg_max_rounds"]:
+                break
+            mask |= add
+        xv = np.clip(prog.x.value, 0.0, 1.0)
+        cm = prog.cm
+        X = np.zeros((m, k))
+        X[cm.rows, cm.cols] = xv
+        if not problem.assign_all:  # inequality duals must be >= 0 (equality ones are free)
+            y_p = np.maximum(y_p, 0.0)
+        y_d, y_u = np.maximum(y_d, 0.0), np.maximum(y_u, 0.0)
+        lagr = -y_p.sum()
+        up = np.where(np.isfinite(problem.upper), problem.upper, 0.0)
+        rc = cost + y_p[:, None] + capm * (y_u - y_d)[None, :]
+        lagr += float(problem.demand @ y_d - up @ y_u + np.minimum(rc, 0.0)[fin].sum())
+        primal = float(cm.cost @ xv)
+        info.update(cg_rounds=rounds, cg_columns=int(mask.sum()), cg_converged=not add.any(),
+                    lp_value=primal)
+        return X, min(lagr, primal), np.abs(y_p), y_d, not add.any()
+
     def _solve(self, problem: AllocationProblem) -> Outcome:
         import cvxpy as cp
 
@@ -500,38 +646,32 @@ class LPRelaxation(Formulation):
             return self.infeasible_outcome(problem, reasons)
         if not np.isfinite(problem.cost).any():  # nothing allowed, nothing needed
             return Outcome(np.full(m, -1), "optimal", "no allowed pair and no demand", 0.0)
-        prog = self._program(problem)
-        info: dict[str, Any] = {"compile_count": self.compile_count}
+        info: dict[str, Any] = {}
+        n_allowed = int(np.isfinite(problem.cost).sum())
+        cg = self.params["column_generation"]
+        use_cg = cg == "on" or (cg == "auto" and n_allowed > self.params["cg_threshold"])
         t0 = time.perf_counter()
         try:
-            prog.problem.solve(solver=self.params["solver"], warm_start=self.params["warm_start"])
+            if use_cg:
+                lp = self._solve_columns(problem, info)
+            else:
+                lp = self._solve_full(problem, info)
         except cp.error.SolverError as exc:
             return Outcome(None, "error", f"LP solver failed: {exc}", info=info)
         info["lp_time_s"] = time.perf_counter() - t0
-        status = prog.problem.status
-        info["lp_status"] = status
-        if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        info["compile_count"] = self.compile_count
+        if lp is None:  # the LP is infeasible, so is the integer problem
             return self.infeasible_outcome(problem, diagnose_infeasible(problem))
-        if prog.x.value is None:
-            return Outcome(None, "error", f"LP solver returned {status}", info=info)
-        cm = prog.cm
-        xv = np.clip(prog.x.value, 0.0, 1.0)
-        bound = float(cm.cost @ xv)
-        X = np.zeros((m, k))
-        X[cm.rows, cm.cols] = xv
+        if isinstance(lp, str):
+            return Outcome(None, "error", f"LP solver returned {lp}", info=info)
+        X, bound, pi, mu, integral = lp
         int_tol = self.params["int_tol"]
-        info["lp_fractional"] = int(((xv > int_tol) & (xv < 1 - int_tol)).sum())
+        info["lp_fractional"] = int(((X > int_tol) & (X < 1 - int_tol)).sum())
         if info["lp_fractional"] == 0:
-            a = cm.assignment(xv, m)
-            if problem.is_feasible(a):
+            a = np.where(X.max(axis=1) > 0.5, X.argmax(axis=1), -1)
+            if problem.is_feasible(a) and integral:
                 info["gap"] = 0.0
                 return Outcome(a, "optimal", "the LP optimum is integral", bound, info)
-        pi = np.zeros(m)
-        if prog.pursuer_con.dual_value is not None:
-            pi = np.abs(np.asarray(prog.pursuer_con.dual_value, dtype=float).reshape(m))
-        mu = np.zeros(k)
-        if prog.demand_con is not None and prog.demand_con.dual_value is not None:
-            mu[prog.need] = np.abs(np.asarray(prog.demand_con.dual_value, dtype=float))
         t0 = time.perf_counter()
         a = repair(
             problem,

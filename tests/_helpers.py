@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import itertools
-from pathlib import Path
 
 import numpy as np
 
 from allocopt.problem import AllocationProblem
 
-ORLIB = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "orlib"
+from .helpers import ORLIB
+
+__all__ = ["ORLIB", "brute_force"]
 
 
 def brute_force(problem: AllocationProblem) -> float:

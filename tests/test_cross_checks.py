@@ -11,7 +11,7 @@ import allocopt
 from allocopt import AllocationProblem
 from formulations.testing import random_coalition
 
-from ._helpers import brute_force
+from ._helpers import ORLIB, brute_force
 
 SMALL = [(m, k, s) for m, k in [(4, 2), (5, 2), (6, 3), (7, 2)] for s in range(4)]
 
@@ -179,3 +179,40 @@ def test_milp_limit_reports_incumbent_or_nothing():
             assert a.lower_bound is None or a.lower_bound <= a.objective + 1e-9
         else:
             assert (a.assignment == -1).all()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_column_generation_reaches_the_full_lp_bound(seed):
+    rng = np.random.default_rng(seed)
+    m, k = int(rng.integers(20, 60)), int(rng.integers(4, 12))
+    kw = {}
+    if seed % 3 == 1:
+        kw["upper_slack"] = 3.0
+    if seed % 3 == 2:
+        kw["forbid_fraction"] = 0.2
+    p = random_coalition(m, k, seed, **kw)
+    full = allocopt.solve(p, "lp", column_generation="off")
+    cg = allocopt.solve(p, "lp", column_generation="on", cg_columns=2)
+    assert full.status != "infeasible"
+    assert cg.info["cg_converged"] and cg.info["cg_columns"] < np.isfinite(p.cost).sum()
+    assert cg.lower_bound == pytest.approx(full.lower_bound, rel=1e-5, abs=1e-6)
+    assert cg.lower_bound <= cg.info["lp_value"] + 1e-9
+    assert p.is_feasible(cg.assignment)
+    best = allocopt.solve(p, "milp")
+    assert cg.lower_bound <= best.objective + 1e-6
+
+
+def test_column_generation_bound_on_gap_and_infeasible_instances():
+    gap = ORLIB / "gap1.txt"
+    if gap.exists():
+        from allocopt.io.orlib import read_gap
+
+        for g in read_gap(gap)[:2]:
+            p = g.to_problem()
+            a = allocopt.solve(p, "lp", column_generation="on", cg_columns=1)
+            opt = allocopt.solve(p, "milp").objective
+            assert a.lower_bound <= opt + 1e-6
+            assert a.status != "infeasible" and p.is_feasible(a.assignment)
+    p = AllocationProblem(np.ones((4, 3)), capability=[3, 3, 1, 1], demand=[4, 4, 1])
+    a = allocopt.solve(p, "lp", column_generation="on")
+    assert a.status == "infeasible" and a.message
