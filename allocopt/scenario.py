@@ -208,6 +208,14 @@ def _number(where: str, v: Any) -> float:
     return v
 
 
+def _at_least(where: str, v: Any, low: float = 0.0, *, strict: bool = False) -> float:
+    """A finite number ``>= low`` (``> low`` when ``strict``)."""
+    x = _number(where, v)
+    if x < low or (strict and x == low):
+        raise ConfigError(where, f"must be {'>' if strict else '>='} {low:g}", x)
+    return x
+
+
 def _vector(where: str, v: Any, n: int, lo: float | None = None, hi: float | None = None,
             label: str = "") -> list[float]:
     if not isinstance(v, (list, tuple)):
@@ -337,28 +345,16 @@ def _from_dict(data: Any, source: str) -> Scenario:
     for i, p in enumerate(pursuers):
         w = f"pursuers[{i}]"
         ppos.append(_vector(f"{w}.pos", p["pos"], 2))
-        c = _number(f"{w}.cap", p["cap"])
-        if c <= 0:
-            raise ConfigError(f"{w}.cap", "must be > 0", c)
-        pcap.append(c)
-        wg = _number(f"{w}.wage", p.get("wage", 1.0))
-        if wg < 0:
-            raise ConfigError(f"{w}.wage", "must be >= 0", wg)
-        wage.append(wg)
+        pcap.append(_at_least(f"{w}.cap", p["cap"], strict=True))
+        wage.append(_at_least(f"{w}.wage", p.get("wage", 1.0)))
         emo.append(_vector(f"{w}.emotion", p["emotion"], n, 0, 1, f" (one per emotion {emotions})"))
         per.append(_vector(f"{w}.personality", p["personality"], 5, -1, 1, " (O, C, E, A, N)"))
     epos, ecap, rew = [], [], []
     for j, e in enumerate(evaders):
         w = f"evaders[{j}]"
         epos.append(_vector(f"{w}.pos", e["pos"], 2))
-        c = _number(f"{w}.cap", e["cap"])
-        if c <= 0:
-            raise ConfigError(f"{w}.cap", "must be > 0", c)
-        ecap.append(c)
-        r = _number(f"{w}.reward", e.get("reward", 0.0))
-        if r < 0:
-            raise ConfigError(f"{w}.reward", "must be >= 0", r)
-        rew.append(r)
+        ecap.append(_at_least(f"{w}.cap", e["cap"], strict=True))
+        rew.append(_at_least(f"{w}.reward", e.get("reward", 0.0)))
     model, cost, sim = _sections(data.get("emotion_model"), data.get("cost"),
                                  data.get("simulation"), emotions)
     stim_cfg = data.get("stimuli")

@@ -8,11 +8,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from ..errors import ConfigError
 from ..problem import _jsonable
 
-__all__ = ["add_json_flag", "emit_json", "err", "format_matrix", "read_matrix"]
+__all__ = [
+    "add_json_flag",
+    "emit_json",
+    "err",
+    "format_matrix",
+    "parse_pairs",
+    "read_matrix",
+]
 
 
 def add_json_flag(parser) -> None:
@@ -89,3 +97,27 @@ def _is_float(t: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+def parse_pairs(flag: str, pairs: list[str]) -> dict[str, Any]:
+    """``["dt=0.05", "repulsion=all"]`` -> ``{"dt": 0.05, "repulsion": "all"}`` (YAML scalars).
+
+    Examples
+    --------
+    >>> parse_pairs("--set", ["dt=0.05", "repulsion=all", "object_stimuli=true"])
+    {'dt': 0.05, 'repulsion': 'all', 'object_stimuli': True}
+    """
+    out: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError(flag, "must be KEY=VALUE", pair)
+        try:
+            value = yaml.safe_load(text) if text.strip() else None
+        except yaml.YAMLError:
+            value = text
+        if isinstance(value, (dict, list)):
+            raise ConfigError(f"{flag} {key}", "must be a single value", text)
+        out[key] = value
+    return out

@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any
-
-import yaml
-
 from ..errors import ConfigError, did_you_mean
-from .common import add_json_flag, emit_json, err
+from .common import add_json_flag, emit_json, err, parse_pairs
 
 
 def register(sub) -> None:
@@ -41,30 +37,6 @@ def register(sub) -> None:
                    help="include the allocation history in the JSON document")
     add_json_flag(p)
     p.set_defaults(func=run)
-
-
-def parse_pairs(flag: str, pairs: list[str]) -> dict[str, Any]:
-    """``["dt=0.05", "repulsion=all"]`` -> ``{"dt": 0.05, "repulsion": "all"}`` (YAML scalars).
-
-    Examples
-    --------
-    >>> parse_pairs("--set", ["dt=0.05", "repulsion=all", "object_stimuli=true"])
-    {'dt': 0.05, 'repulsion': 'all', 'object_stimuli': True}
-    """
-    out: dict[str, Any] = {}
-    for pair in pairs:
-        key, sep, text = pair.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise ConfigError(flag, "must be KEY=VALUE", pair)
-        try:
-            value = yaml.safe_load(text) if text.strip() else None
-        except yaml.YAMLError:
-            value = text
-        if isinstance(value, (dict, list)):
-            raise ConfigError(f"{flag} {key}", "must be a single value", text)
-        out[key] = value
-    return out
 
 
 def run(args) -> int:

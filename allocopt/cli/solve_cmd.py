@@ -5,11 +5,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import yaml
 
 from ..errors import ConfigError
 from ..registry import get_class
-from .common import add_json_flag, emit_json, err, format_matrix, read_matrix
+from .common import add_json_flag, emit_json, err, format_matrix, parse_pairs, read_matrix
 
 
 def register(sub) -> None:
@@ -33,24 +32,10 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def parse_options(pairs: list[str], cls: type) -> dict[str, Any]:
-    """``["time_limit=30", ...]`` -> validated options of formulation class ``cls``."""
-    opts = {}
-    for pair in pairs:
-        key, sep, text = pair.partition("=")
-        if not sep or not key:
-            raise ConfigError("--option", "must be KEY=VALUE", pair)
-        try:
-            value = yaml.safe_load(text) if text else ""
-        except yaml.YAMLError:
-            value = text
-        opts[key.strip()] = value
-    return cls.check_options(opts) and opts
-
-
 def run(args) -> int:
     cls = get_class(args.formulation)
-    options = parse_options(args.option, cls)
+    options = parse_pairs("--option", args.option)
+    cls.check_options(options)  # unknown or invalid options fail here, named
     sense = "min"
     source: dict[str, Any] = {}
     if args.instance is not None and not args.orlib_gap:
