@@ -1,18 +1,31 @@
-"""``allocopt reproduce``: the paper's experiments, side by side with the paper."""
+"""``allocopt reproduce``: the paper's experiments, side by side with the paper.
+
+``table2`` (section 5.1) is computed directly; ``emotional-vs-rational`` (section 5.2) and
+``table3`` (section 5.3) run the experiment files shipped in ``allocopt/data/`` (the same
+as ``benchmarks/experiments/``) with :func:`allocopt.run_experiment`; ``all`` runs the three.
+"""
 
 from __future__ import annotations
 
+import copy
+from importlib.resources import files
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..calibrate import calibrate, table2_scenario
 from ..cost import cost_matrices
-from ..paper import TABLE2
+from ..errors import ConfigError
+from ..paper import TABLE2, TABLE3
 from ..registry import solve
 from .common import add_json_flag, emit_json, err, format_matrix
 
-EXPERIMENTS = ("table2",)
+EXPERIMENTS = ("table2", "emotional-vs-rational", "table3", "all")
+
+#: Experiment files of ``allocopt/data/`` run by ``reproduce``.
+EXPERIMENT_FILES = {"emotional-vs-rational": "experiment_emotional_vs_rational.yaml",
+                    "table3": "experiment_table3.yaml"}
 
 
 def register(sub) -> None:
@@ -20,10 +33,29 @@ def register(sub) -> None:
         "reproduce", help="reproduce the paper's experiments beside the paper's numbers",
         description="Reproduce an experiment of the paper and print our numbers beside the "
         "paper's. table2: the section 5.1 example (C_E and the allocation T) with the "
-        "default and the fitted table2 presets, and the calibration that fits table2.")
+        "default and the fitted table2 presets, and the calibration that fits table2. "
+        "emotional-vs-rational: section 5.2, emotional vs rational (w_emotion 0) robots on "
+        "our 10x5 scenario, start positions perturbed per trial. table3: section 5.3, TA_P "
+        "vs TA_ECF on random 10x5 scenarios, with the rational robot and the fill_spare "
+        "decomposition. all: the three, one JSON document with a key per experiment.")
     p.add_argument("experiment", choices=EXPERIMENTS, help="which experiment")
+    p.add_argument("--trials", metavar="N", type=int,
+                   help="number of trials (default: the experiment file's, 200; the paper "
+                   "used 50 for table3); ignored by table2")
+    p.add_argument("--workers", metavar="N", type=int, default=1,
+                   help="parallel worker processes (default 1); ignored by table2")
+    p.add_argument("--out", metavar="DIR",
+                   help="directory of the results files (default: a new temporary "
+                   "directory); with all, one sub-directory per experiment")
+    p.add_argument("--no-progress", action="store_true", dest="no_progress",
+                   help="no progress bar on stderr")
     add_json_flag(p)
     p.set_defaults(func=run)
+
+
+def experiment_file(name: str) -> Path:
+    """The packaged experiment file of ``reproduce NAME`` (works from an installed package)."""
+    return Path(str(files("allocopt") / "data" / EXPERIMENT_FILES[name]))
 
 
 def allocation_matrix(assignment: np.ndarray, k: int) -> list[list[int]]:
@@ -63,10 +95,7 @@ def reproduce_table2() -> dict[str, Any]:
     }
 
 
-def run(args) -> int:
-    doc = reproduce_table2()
-    if args.json:
-        emit_json(doc)
+def print_table2(doc: dict[str, Any]) -> None:
     err("Table 2 example (paper section 5.1): 2 pursuers x 2 evaders, event stimuli only, "
         "w_pursuit = w_emotion = 1, w_distance = w_wage = 0.5, capacity ignored")
     err("paper C_E:", format_matrix(doc["paper"]["C_E"]),
@@ -85,4 +114,238 @@ def run(args) -> int:
         "NOTE: the exact match of preset 'table2' is a two-parameter fit; min-max "
         "normalisation leaves only two free numbers in this 2 x 2 target, so it does not "
         "prove that we recovered the authors' (undefined) HMM model.")
+
+
+# ---------------------------------------------------------------------- sections 5.2, 5.3
+def percentages(mean_tap: float | None, mean_ecf: float | None, var_tap: float | None,
+                var_ecf: float | None) -> list[dict[str, Any]]:
+    """The three derived percentages of Table 3, each with the formula it uses.
+
+    Examples
+    --------
+    >>> [round(d["value_pct"], 2) for d in percentages(34.98, 36.92, 156.495, 305.155)]
+    [5.55, 5.25, 48.72]
+    """
+    def pct(num, den):
+        if num is None or den is None or den == 0:
+            return None
+        return 100.0 * num / den
+
+    d_mean = None if mean_tap is None or mean_ecf is None else mean_ecf - mean_tap
+    d_var = None if var_tap is None or var_ecf is None else var_ecf - var_tap
+    return [
+        {"quantity": "mean improvement of TA_P, relative to TA_P",
+         "formula": "(mean_TA_ECF - mean_TA_P) / mean_TA_P", "value_pct": pct(d_mean, mean_tap)},
+        {"quantity": "mean improvement of TA_P, relative to TA_ECF",
+         "formula": "(mean_TA_ECF - mean_TA_P) / mean_TA_ECF",
+         "value_pct": pct(d_mean, mean_ecf)},
+        {"quantity": "variance reduction of TA_P, relative to TA_ECF",
+         "formula": "(var_TA_ECF - var_TA_P) / var_TA_ECF", "value_pct": pct(d_var, var_ecf)},
+    ]
+
+
+def _pair(doc: dict[str, Any], a: str, b: str) -> dict[str, Any] | None:
+    return next((p for p in doc["paired"] if (p["a"], p["b"]) == (a, b)), None)
+
+
+def _run(name: str, args, out: str | Path | None) -> dict[str, Any]:
+    from ..experiment import load_experiment, run_experiment
+
+    cfg = load_experiment(experiment_file(name), trials=args.trials)
+    result = run_experiment(cfg, workers=args.workers, out=out,
+                            progress=not args.no_progress)
+    doc = result.to_dict()
+    doc["command"] = f"allocopt reproduce {name} --trials {cfg.trials}"
+    return doc
+
+
+def reproduce_table3(args, out: str | Path | None = None) -> dict[str, Any]:
+    """The Table 3 document: the ``bench`` keys plus ``paper``, ``derived`` (our
+    percentages) and ``decomposition`` (the fill_spare and emotion effects)."""
+    doc = _run("table3", args, out)
+    s = doc["summary"]
+    paper = copy.deepcopy(TABLE3)
+    paper["trials"] = 50
+    paper["derived"] = percentages(paper["TA_P"]["mean"], paper["TA_ECF"]["mean"],
+                                   paper["TA_P"]["variance"], paper["TA_ECF"]["variance"])
+    paper["note"] = ("the text's 5.6 % matches only the first formula (rounded); its "
+                     "46.02 % matches none of them")
+    doc["paper"] = paper
+    doc["derived"] = percentages(s["TA_P"]["mean"], s["TA_ECF"]["mean"],
+                                 s["TA_P"]["variance"], s["TA_ECF"]["variance"])
+    doc["decomposition"] = {
+        "emotion (TA_P - rational)": _pair(doc, "TA_P", "rational"),
+        "emotion without fill_spare (TA_P_no_fill - rational_no_fill)":
+            _pair(doc, "TA_P_no_fill", "rational_no_fill"),
+        "fill_spare for TA_P (TA_P - TA_P_no_fill)": _pair(doc, "TA_P", "TA_P_no_fill"),
+        "fill_spare for rational (rational - rational_no_fill)":
+            _pair(doc, "rational", "rational_no_fill"),
+        "TA_P vs TA_ECF (TA_P - TA_ECF)": _pair(doc, "TA_P", "TA_ECF"),
+        "TA_ECF vs rational without fill_spare (TA_ECF - rational_no_fill)":
+            _pair(doc, "TA_ECF", "rational_no_fill"),
+    }
+    return doc
+
+
+def reproduce_emotional_vs_rational(args, out: str | Path | None = None) -> dict[str, Any]:
+    """The section 5.2 document: the ``bench`` keys over the perturbed trials, plus
+    ``single_scenario`` (the unperturbed scenario, one deterministic run per label) and
+    ``paper`` (the paper's qualitative claim; it gives no numbers)."""
+    from ..experiment import load_experiment
+    from ..scenario import scenario_from_dict
+    from ..sim import simulate
+
+    doc = _run("emotional-vs-rational", args, out)
+    cfg = load_experiment(experiment_file("emotional-vs-rational"))
+    scenario = scenario_from_dict(cfg.scenario["data"], cfg.scenario["file"])
+    single = {}
+    for f in cfg.formulations:
+        sim = {k: v for k, v in {**cfg.simulation, **f.simulation}.items()
+               if k != "position_noise"}
+        r = simulate(scenario, f.name, cost=f.cost, formulation_options=f.options, **sim)
+        single[f.label] = {"status": r.status, "total_time": r.total_time,
+                           "sum_capture_times": r.sum_capture_times,
+                           "reallocations": r.reallocations,
+                           "initial_assignment": r.history[0]["assignment"]}
+    doc["single_scenario"] = {"position_noise": 0.0, "scenario": "section52_10x5.yaml",
+                              **single}
+    doc["position_noise"] = cfg.simulation.get("position_noise", 0.0)
+    doc["paper"] = {"section": "5.2", "numbers": None,
+                    "claim": "the total time of the emotional robots is less than that of "
+                             "the rational (w_emotion = 0) robots (Fig. 6); the paper's "
+                             "scenario is only drawn in a figure, ours is our own"}
+    return doc
+
+
+def _fmt(v: Any, digits: int = 2) -> str:
+    return "-" if v is None else f"{v:.{digits}f}"
+
+
+def _verdict(p: dict[str, Any] | None, a: str, b: str) -> str:
+    if p is None or p["mean_diff"] is None:
+        return f"{a} vs {b}: no paired trials"
+    faster = a if p["mean_diff"] < 0 else b
+    sig = p["p_value"] is not None and p["p_value"] < 0.05
+    return (f"{a} - {b} = {p['mean_diff']:+.2f} s (95 % CI [{_fmt(p['ci95'][0])}, "
+            f"{_fmt(p['ci95'][1])}] over {p['n']} paired trials, Wilcoxon p = "
+            f"{p['p_value']:.3g}): " + (f"{faster} is faster" if sig else
+                                        "no significant difference at the 5 % level"))
+
+
+def _summary_lines(doc: dict[str, Any], paper: dict[str, Any] | None = None) -> list[str]:
+    head = f"  {'label':<17} {'n':>4} {'cens':>4} {'mean':>7} {'variance':>9} {'std':>6} " \
+           f"{'median':>7} {'max':>7} {'ci95':>17}"
+    if paper:
+        head += f"  {'paper mean':>10} {'paper var':>9}"
+    lines = [head]
+    for label, s in doc["summary"].items():
+        ci = s["ci95"]
+        ci_text = "-" if ci is None else f"[{ci[0]:.2f}, {ci[1]:.2f}]"
+        line = (f"  {label:<17} {s['n']:>4} {s['censored']:>4} {_fmt(s['mean']):>7} "
+                f"{_fmt(s['variance']):>9} {_fmt(s['std']):>6} {_fmt(s['median']):>7} "
+                f"{_fmt(s['max']):>7} {ci_text:>17}")
+        if paper and label in paper:
+            line += f"  {paper[label]['mean']:>10.2f} {paper[label]['variance']:>9.3f}"
+        lines.append(line)
+    return lines
+
+
+def print_table3(doc: dict[str, Any]) -> None:
+    e = doc["experiment"]
+    paper = doc["paper"]
+    err(f"\nTable 3 (paper section 5.3): {e['trials']} random 10x5 scenarios (paper: 50), "
+        f"seed {e['seed']}; pursuit time = time of the last capture; variance ddof=1, "
+        "ci95 = t-interval of the mean, censored runs (t_max) excluded and counted",
+        *_summary_lines(doc, paper))
+    err("derived percentages (formula: paper's table -> ours):")
+    for theirs, ours in zip(paper["derived"], doc["derived"], strict=True):
+        err(f"  {ours['formula']:<42} paper {_fmt(theirs['value_pct'])} %   ours "
+            f"{_fmt(ours['value_pct'])} %")
+    err(f"  the paper's text claims {paper['claimed']['mean_improvement_pct']} % and "
+        f"{paper['claimed']['variance_reduction_pct']} %: " + paper["note"])
+    s = doc["summary"]
+    diffs = []
+    for label in ("TA_P", "TA_ECF"):
+        if s[label]["mean"] is not None:
+            rel = 100 * (s[label]["mean"] - paper[label]["mean"]) / paper[label]["mean"]
+            diffs.append(f"{label} mean {s[label]['mean']:.2f} vs paper "
+                         f"{paper[label]['mean']:.2f} ({rel:+.0f} %)")
+    err("where we differ from the paper: " + "; ".join(diffs) + ". Absolute times depend on "
+        "our own kinematics, speeds and scenario distributions (the paper gives none of "
+        "them), so only directions and ratios are comparable.")
+    err("decomposition (paired over trials where both terminated):")
+    for name, p in doc["decomposition"].items():
+        a, b = name.split("(")[1].rstrip(")").split(" - ")
+        err(f"  {name.split(' (')[0]}: {_verdict(p, a, b)}")
+    err(f"rows: {doc['results_file']}  ({e['wall_time_s']:.1f} s, {e['workers']} worker(s))")
+
+
+def print_emotional_vs_rational(doc: dict[str, Any]) -> None:
+    e = doc["experiment"]
+    single = doc["single_scenario"]
+    err("\nEmotional vs rational robots (paper section 5.2) on our 10x5 scenario "
+        "(section52_10x5.yaml; the paper's is only drawn in a figure)")
+    err("paper: the emotional team's total time is shorter (Fig. 6); no numbers given")
+    for label in ("emotional", "rational"):
+        r = single[label]
+        err(f"  single scenario, no noise, {label:<9}: {r['status']}, total time "
+            f"{_fmt(r['total_time'], 1)}, initial assignment {r['initial_assignment']}")
+    te, tr = single["emotional"]["total_time"], single["rational"]["total_time"]
+    if te is not None and tr is not None:
+        err("  -> on the single scenario the emotional team is "
+            + ("faster, as in the paper" if te < tr else
+               "not faster: this differs from the paper" if te > tr else
+               "as fast as the rational one: this differs from the paper")
+            + f" ({te:g} vs {tr:g} s)")
+    err(f"{e['trials']} trials with every start position perturbed by N(0, "
+        f"{doc['position_noise']:g}^2) (seed {e['seed']}; both labels see the same "
+        "perturbation):", *_summary_lines(doc))
+    p = _pair(doc, "emotional", "rational")
+    err("  " + _verdict(p, "emotional", "rational"))
+    if p is not None and p["mean_diff"] is not None:
+        if p["p_value"] is not None and p["p_value"] < 0.05 and p["mean_diff"] > 0:
+            err("  -> with perturbed starts the rational team is faster: this differs from "
+                "the paper's claim")
+        elif p["p_value"] is not None and p["p_value"] < 0.05:
+            err("  -> with perturbed starts the emotional team is faster, as in the paper")
+        else:
+            err("  -> with perturbed starts there is no significant difference (the paper "
+                "claims the emotional team is faster)")
+    err(f"rows: {doc['results_file']}  ({e['wall_time_s']:.1f} s, {e['workers']} worker(s))")
+
+
+def run(args) -> int:
+    if args.trials is not None and args.trials < 1:
+        raise ConfigError("--trials", "must be >= 1", args.trials)
+    if args.workers < 1:
+        raise ConfigError("--workers", "must be >= 1", args.workers)
+    name = args.experiment
+    if name == "table2":
+        doc = reproduce_table2()
+        if args.json:
+            emit_json(doc)
+        print_table2(doc)
+        return 0
+    if name == "emotional-vs-rational":
+        doc = reproduce_emotional_vs_rational(args, args.out)
+        if args.json:
+            emit_json(doc)
+        print_emotional_vs_rational(doc)
+        return 0
+    if name == "table3":
+        doc = reproduce_table3(args, args.out)
+        if args.json:
+            emit_json(doc)
+        print_table3(doc)
+        return 0
+    sub = (lambda part: None) if args.out is None else (lambda part: Path(args.out) / part)
+    docs = {"table2": reproduce_table2(),
+            "emotional-vs-rational": reproduce_emotional_vs_rational(
+                args, sub("emotional-vs-rational")),
+            "table3": reproduce_table3(args, sub("table3"))}
+    if args.json:
+        emit_json(docs)
+    print_table2(docs["table2"])
+    print_emotional_vs_rational(docs["emotional-vs-rational"])
+    print_table3(docs["table3"])
     return 0

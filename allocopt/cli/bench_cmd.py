@@ -1,0 +1,57 @@
+"""``allocopt bench``: run an experiment file (``docs/experiments.md``)."""
+
+from __future__ import annotations
+
+from .common import add_json_flag, emit_json, err
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "bench", help="run an experiment file: formulations x trials, with statistics",
+        description="Run every formulation of an experiment file on every trial with common "
+        "random numbers (the same scenario and simulation seed for every label of a trial), "
+        "write one JSON Lines row per run to OUT/results.jsonl as it goes, and print "
+        "per-label statistics (mean, sample variance, median, worst case, 95 %% t-interval, "
+        "censored runs) and paired Wilcoxon comparisons. The file is validated completely "
+        "before any run starts.")
+    p.add_argument("experiment", metavar="EXPERIMENT.yaml", help="experiment file")
+    p.add_argument("--workers", metavar="N", type=int, default=1,
+                   help="parallel workers (default 1: in this process)")
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="local: a process pool; dask: a dask.distributed cluster (needs the "
+                   "distributed extra). Default local")
+    p.add_argument("--address", metavar="ADDR",
+                   help="Dask scheduler address (default: a LocalCluster on 127.0.0.1)")
+    p.add_argument("--out", metavar="DIR",
+                   help="directory of results.jsonl and experiment.json (default: a new "
+                   "temporary directory)")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the rows already in DIR/results.jsonl and run only the "
+                   "missing (trial, label) pairs; refuses a directory of another experiment")
+    p.add_argument("--no-progress", action="store_true", dest="no_progress",
+                   help="no progress bar or progress lines on stderr")
+    add_json_flag(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..errors import ConfigError
+    from ..experiment import run_experiment
+
+    if args.workers < 1:
+        raise ConfigError("--workers", "must be >= 1", args.workers)
+    if args.address is not None and args.executor != "dask":
+        raise ConfigError("--address", "only applies to --executor dask", args.address)
+
+    result = run_experiment(args.experiment, workers=args.workers, executor=args.executor,
+                            address=args.address, out=args.out, resume=args.resume,
+                            progress=not args.no_progress)
+    if args.json:
+        emit_json(result.to_dict())
+    err(result.table(),
+        f"wall time {result.wall_time_s:.1f} s ({result.executed} runs executed, "
+        f"{len(result.rows) - result.executed} resumed; executor {args.executor}, "
+        f"{args.workers} worker(s))")
+    for w in result.warnings:
+        err(f"allocopt: warning (in some runs): {w}")
+    return 0

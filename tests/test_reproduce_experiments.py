@@ -1,0 +1,162 @@
+"""``allocopt bench`` and ``allocopt reproduce emotional-vs-rational | table3 | all``:
+JSON shapes of spec/interfaces.md, exactly one JSON document on stdout, exit statuses.
+
+Real command line in subprocesses (tests/helpers.cli); few trials, short horizons.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from allocopt.cli.reproduce_cmd import EXPERIMENT_FILES, experiment_file, percentages
+from allocopt.experiment import load_experiment, read_rows
+
+from .helpers import cli
+from .test_experiment import small
+
+ROOT = Path(__file__).resolve().parents[1]
+SUMMARY_KEYS = {"n", "mean", "variance", "std", "median", "max", "ci95", "censored"}
+PAIRED_KEYS = {"a", "b", "test", "p_value", "mean_diff", "ci95"}
+
+
+def one_json(r) -> dict:
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)  # raises if stdout holds anything but one document
+    assert r.stdout.strip().startswith("{") and r.stdout.count("\n}") == 1
+    return doc
+
+
+def check_bench_shape(doc: dict, labels: list[str], out: Path | None = None) -> None:
+    assert set(doc) >= {"summary", "paired", "results_file"}
+    assert list(doc["summary"]) == labels
+    for s in doc["summary"].values():
+        assert set(s) >= SUMMARY_KEYS
+        assert s["ci95"] is None or len(s["ci95"]) == 2
+    n = len(labels)
+    assert len(doc["paired"]) == n * (n - 1) // 2
+    for p in doc["paired"]:
+        assert set(p) >= PAIRED_KEYS and p["test"] == "wilcoxon"
+    path = Path(doc["results_file"])
+    if not path.is_absolute():
+        path = out / path
+    assert path.exists()
+
+
+def test_bench_json(tmp_path):
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(yaml.safe_dump(small(trials=2)))
+    r = cli("bench", exp, "--out", tmp_path / "out", "--workers", "2", "--json")
+    doc = one_json(r)
+    check_bench_shape(doc, ["TA_P", "TA_ECF", "rational"])
+    assert len(read_rows(doc["results_file"])) == 6
+    assert "TA_ECF" in r.stderr and "wilcoxon" in r.stderr.lower()
+    again = cli("bench", exp, "--out", tmp_path / "out", "--resume", "--json")
+    assert one_json(again)["experiment"]["executed"] == 0
+    assert one_json(again)["summary"] == doc["summary"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--workers", "0"], "allocopt: error: --workers: must be >= 1 (got 0)"),
+    (["--executor", "spark"], "allocopt: error: allocopt bench: argument --executor: "),
+    (["--address", "tcp://127.0.0.1:9"],
+     "allocopt: error: --address: only applies to --executor dask (got 'tcp://127.0.0.1:9')"),
+])
+def test_bench_bad_arguments_exit_2(tmp_path, args, message):
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(yaml.safe_dump(small(trials=1)))
+    r = cli("bench", exp, *args, "--json")
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.startswith(message) and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_bench_bad_file_exits_2_before_running(tmp_path):
+    cfg = small(trials=1000)
+    cfg["formulations"][1]["options"] = {"treshold": 0.3}
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(yaml.safe_dump(cfg))
+    r = cli("bench", exp, "--out", tmp_path / "out")
+    assert r.returncode == 2
+    assert r.stderr.strip() == (f"allocopt: error: {exp}: formulations[1].options.treshold: "
+                                "unknown option of formulation 'ecf_auction'. Did you mean "
+                                "'threshold'? Available: collaborator_bid, ecf_floor, "
+                                "leader_bid, threshold, threshold_hysteresis")
+    assert not (tmp_path / "out").exists()
+    missing = cli("bench", tmp_path / "nope.yaml")
+    assert missing.returncode == 2 and "nope.yaml: file not found" in missing.stderr
+
+
+def test_reproduce_table3_json(tmp_path):
+    r = cli("reproduce", "table3", "--trials", "3", "--out", tmp_path, "--json")
+    doc = one_json(r)
+    labels = ["TA_P", "TA_ECF", "rational", "TA_P_no_fill", "rational_no_fill"]
+    check_bench_shape(doc, labels, tmp_path)
+    assert doc["experiment"]["trials"] == 3
+    assert all(doc["summary"][label]["n"] + doc["summary"][label]["censored"] == 3
+               for label in labels)
+    paper = doc["paper"]
+    assert paper["TA_P"] == {"mean": 34.98, "variance": 156.495}
+    assert paper["TA_ECF"] == {"mean": 36.92, "variance": 305.155}
+    assert paper["claimed"] == {"mean_improvement_pct": 5.6, "variance_reduction_pct": 46.02}
+    got = [(d["formula"], round(d["value_pct"], 2)) for d in paper["derived"]]
+    assert got == [("(mean_TA_ECF - mean_TA_P) / mean_TA_P", 5.55),
+                   ("(mean_TA_ECF - mean_TA_P) / mean_TA_ECF", 5.25),
+                   ("(var_TA_ECF - var_TA_P) / var_TA_ECF", 48.72)]
+    s = doc["summary"]
+    ours = doc["derived"]
+    assert ours[0]["value_pct"] == pytest.approx(
+        100 * (s["TA_ECF"]["mean"] - s["TA_P"]["mean"]) / s["TA_P"]["mean"])
+    assert ours[2]["value_pct"] == pytest.approx(
+        100 * (s["TA_ECF"]["variance"] - s["TA_P"]["variance"]) / s["TA_ECF"]["variance"])
+    assert doc["decomposition"]["fill_spare for TA_P (TA_P - TA_P_no_fill)"]["a"] == "TA_P"
+    assert "paper" in r.stderr and "where we differ from the paper" in r.stderr
+    assert len(read_rows(tmp_path / "results.jsonl")) == 15
+
+
+def test_reproduce_emotional_vs_rational_json(tmp_path):
+    doc = one_json(cli("reproduce", "emotional-vs-rational", "--trials", "2", "--out",
+                       tmp_path, "--json"))
+    check_bench_shape(doc, ["emotional", "rational"], tmp_path)
+    single = doc["single_scenario"]
+    assert single["emotional"]["status"] == "terminated"
+    assert single["rational"]["status"] == "terminated"
+    assert doc["position_noise"] == 1.0 and doc["paper"]["section"] == "5.2"
+
+
+def test_reproduce_all_is_one_document(tmp_path):
+    r = cli("reproduce", "all", "--trials", "2", "--out", tmp_path, "--json",
+            "--no-progress")
+    doc = one_json(r)
+    assert list(doc) == ["table2", "emotional-vs-rational", "table3"]
+    assert set(doc["table2"]) >= {"paper", "presets", "calibration"}
+    check_bench_shape(doc["table3"], ["TA_P", "TA_ECF", "rational", "TA_P_no_fill",
+                                      "rational_no_fill"], tmp_path / "table3")
+    check_bench_shape(doc["emotional-vs-rational"], ["emotional", "rational"])
+    assert (tmp_path / "table3" / "results.jsonl").exists()
+    assert (tmp_path / "emotional-vs-rational" / "results.jsonl").exists()
+
+
+def test_reproduce_bad_trials_exit_2():
+    r = cli("reproduce", "table3", "--trials", "0")
+    assert r.returncode == 2 and r.stderr.startswith("allocopt: error: --trials: must be >= 1")
+
+
+def test_packaged_experiments_match_the_benchmark_files():
+    """The CLI runs allocopt/data/ copies (so it works installed); they are the
+    benchmarks/experiments/ files, scenario content included."""
+    bench = {"emotional-vs-rational": "emotional_vs_rational.yaml", "table3": "table3.yaml"}
+    for name in EXPERIMENT_FILES:
+        a = load_experiment(experiment_file(name))
+        b = load_experiment(ROOT / "benchmarks" / "experiments" / bench[name])
+        assert a.config_hash == b.config_hash and a.trials == b.trials, name
+    labels = load_experiment(experiment_file("table3")).labels
+    assert labels[:3] == ["TA_P", "TA_ECF", "rational"]
+
+
+def test_percentages_formulas():
+    d = percentages(34.98, 36.92, 156.495, 305.155)
+    assert [round(x["value_pct"], 2) for x in d] == [5.55, 5.25, 48.72]
+    assert percentages(None, 1.0, None, 2.0)[0]["value_pct"] is None
