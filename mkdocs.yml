@@ -11,6 +11,7 @@ nav:
   - Emotion and cost model: model.md
   - Formulations: formulations.md
   - Simulator: simulator.md
+  - Experiments: experiments.md
   - Reproducing the paper: reproduction.md
   - Command line: cli.md
   - Python API: api.md
