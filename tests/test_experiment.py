@@ -279,3 +279,14 @@ def test_result_to_dict_is_the_bench_document(tmp_path):
         assert set(p) >= {"a", "b", "test", "p_value", "mean_diff", "ci95"}
     assert Path(doc["results_file"]).is_absolute()
     assert Path(doc["results_file"]).exists()
+
+
+def test_importing_allocopt_imports_neither_dask_nor_tqdm():
+    import subprocess
+    import sys
+
+    code = ("import sys, allocopt; allocopt.run_experiment; bad = [m for m in ('dask', "
+            "'distributed', 'tqdm', 'cvxpy', 'matplotlib') if m in sys.modules]; print(bad); "
+            "sys.exit(bool(bad))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
