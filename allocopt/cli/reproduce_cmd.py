@@ -319,33 +319,21 @@ def run(args) -> int:
         raise ConfigError("--trials", "must be >= 1", args.trials)
     if args.workers < 1:
         raise ConfigError("--workers", "must be >= 1", args.workers)
-    name = args.experiment
-    if name == "table2":
-        doc = reproduce_table2()
-        if args.json:
-            emit_json(doc)
-        print_table2(doc)
-        return 0
-    if name == "emotional-vs-rational":
-        doc = reproduce_emotional_vs_rational(args, args.out)
-        if args.json:
-            emit_json(doc)
-        print_emotional_vs_rational(doc)
-        return 0
-    if name == "table3":
-        doc = reproduce_table3(args, args.out)
-        if args.json:
-            emit_json(doc)
-        print_table3(doc)
-        return 0
-    sub = (lambda part: None) if args.out is None else (lambda part: Path(args.out) / part)
-    docs = {"table2": reproduce_table2(),
-            "emotional-vs-rational": reproduce_emotional_vs_rational(
-                args, sub("emotional-vs-rational")),
-            "table3": reproduce_table3(args, sub("table3"))}
+    # experiment -> (compute the document for a results directory, print it on stderr)
+    steps = {
+        "table2": (lambda out: reproduce_table2(), print_table2),
+        "emotional-vs-rational": (lambda out: reproduce_emotional_vs_rational(args, out),
+                                  print_emotional_vs_rational),
+        "table3": (lambda out: reproduce_table3(args, out), print_table3),
+    }
+    names = list(steps) if args.experiment == "all" else [args.experiment]
+    if args.experiment == "all":  # one sub-directory per experiment
+        outs = {n: None if args.out is None else Path(args.out) / n for n in names}
+    else:
+        outs = {args.experiment: args.out}
+    docs = {n: steps[n][0](outs[n]) for n in names}
     if args.json:
-        emit_json(docs)
-    print_table2(docs["table2"])
-    print_emotional_vs_rational(docs["emotional-vs-rational"])
-    print_table3(docs["table3"])
+        emit_json(docs if args.experiment == "all" else docs[args.experiment])
+    for n in names:
+        steps[n][1](docs[n])
     return 0
