@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .common import add_json_flag, emit_json, err
+from .common import add_json_flag, check_min, emit_json, err
 
 
 def register(sub) -> None:
@@ -38,8 +38,7 @@ def run(args) -> int:
     from ..errors import ConfigError
     from ..experiment import run_experiment
 
-    if args.workers < 1:
-        raise ConfigError("--workers", "must be >= 1", args.workers)
+    check_min(workers=(args.workers, 1))
     if args.address is not None and args.executor != "dask":
         raise ConfigError("--address", "only applies to --executor dask", args.address)
 

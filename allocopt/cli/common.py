@@ -15,6 +15,7 @@ from ..problem import _jsonable
 
 __all__ = [
     "add_json_flag",
+    "check_min",
     "emit_json",
     "err",
     "format_matrix",
@@ -121,3 +122,21 @@ def parse_pairs(flag: str, pairs: list[str]) -> dict[str, Any]:
             raise ConfigError(f"{flag} {key}", "must be a single value", text)
         out[key] = value
     return out
+
+
+def check_min(**flags: tuple[int | None, int]) -> None:
+    """Reject integer flags below their minimum: ``check_min(workers=(args.workers, 1))``.
+
+    A value of None (flag not given) passes. Raises ConfigError naming ``--flag``.
+
+    Examples
+    --------
+    >>> check_min(workers=(2, 1), trials=(None, 1))
+    >>> check_min(workers=(0, 1))
+    Traceback (most recent call last):
+    ...
+    allocopt.errors.ConfigError: --workers: must be >= 1 (got 0)
+    """
+    for name, (value, low) in flags.items():
+        if value is not None and value < low:
+            raise ConfigError(f"--{name.replace('_', '-')}", f"must be >= {low}", value)

@@ -16,10 +16,9 @@ import numpy as np
 
 from ..calibrate import calibrate, table2_scenario
 from ..cost import cost_matrices
-from ..errors import ConfigError
 from ..paper import TABLE2, TABLE3
 from ..registry import solve
-from .common import add_json_flag, emit_json, err, format_matrix
+from .common import add_json_flag, check_min, emit_json, err, format_matrix
 
 EXPERIMENTS = ("table2", "emotional-vs-rational", "table3", "all")
 
@@ -315,10 +314,7 @@ def print_emotional_vs_rational(doc: dict[str, Any]) -> None:
 
 
 def run(args) -> int:
-    if args.trials is not None and args.trials < 1:
-        raise ConfigError("--trials", "must be >= 1", args.trials)
-    if args.workers < 1:
-        raise ConfigError("--workers", "must be >= 1", args.workers)
+    check_min(trials=(args.trials, 1), workers=(args.workers, 1))
     # experiment -> (compute the document for a results directory, print it on stderr)
     steps = {
         "table2": (lambda out: reproduce_table2(), print_table2),

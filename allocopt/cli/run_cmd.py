@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..errors import ConfigError, did_you_mean
-from .common import add_json_flag, emit_json, err, parse_pairs
+from .common import add_json_flag, check_min, emit_json, err, parse_pairs
 
 
 def register(sub) -> None:
@@ -51,10 +51,7 @@ def run(args) -> int:
 
         for flag, _ in figures:
             require_matplotlib(flag if flag != "--animate" else "animate")
-    if args.frames < 1:
-        raise ConfigError("--frames", "must be >= 1", args.frames)
-    if args.seed < 0:
-        raise ConfigError("--seed", "must be >= 0", args.seed)
+    check_min(frames=(args.frames, 1), seed=(args.seed, 0))
     scenario = load_scenario(args.scenario)
     sim_opts = parse_pairs("--set", args.sim)
     keys = [o.name for o in (*SIMULATION_OPTIONS, *EXTRA_OPTIONS)]
