@@ -21,16 +21,25 @@ demand, the rounds and messages spent and (``grape``) how many partitions were N
 (``fill_spare``), which the optimum does not use: the gap to ``milp`` is mostly their cost,
 the gap to TA_P is the price of decentralisation proper.
 
-Run: ``python benchmarks/bench_decentralised.py``
+Writes ``benchmarks/results/decentralised.json`` (``--out``; not the ``decentralisation/``
+folder beside it, which holds an experiment's results): the speed rows, the gap rows and the
+machine. docs/formulations.md renders its table and speed figures from it.
+
+Run: ``python benchmarks/bench_decentralised.py`` (``--quick``: 3 solves per speed figure
+and 2 seeds per size, a smoke run the file records as ``"quick": true``)
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from allocopt.formulations.consensus import components, diameter, disk_graph
+from measure_times import machine  # the machine record every results file carries
 
 import allocopt
 from allocopt import AgentData, AllocationProblem
@@ -57,19 +66,20 @@ def with_graph(p: AllocationProblem, adj: np.ndarray | None) -> AllocationProble
                              assign_all=p.assign_all, agents=AgentData(communication=adj))
 
 
-def timed(name: str, p: AllocationProblem, **options) -> tuple[float, allocopt.Allocation]:
+def timed(name: str, p: AllocationProblem, repeats: int = REPEATS,
+          **options) -> tuple[float, allocopt.Allocation]:
     f = allocopt.make(name, **options)
     f.solve(p)  # warm: imports, first-call caches
     times = []
-    for _ in range(REPEATS):
+    for _ in range(repeats):
         t0 = time.perf_counter()
         a = f.solve(p)
         times.append(time.perf_counter() - t0)
     return float(np.median(times)), a
 
 
-def speed() -> list[str]:
-    print(f"speed (median of {REPEATS} solves, ms)")
+def speed(repeats: int = REPEATS, records: list | None = None) -> list[str]:
+    print(f"speed (median of {repeats} solves, ms)")
     print(f"{'formulation':>11} {'size':>8} {'graph':>22} {'ms':>8} {'target':>7} {'met':>4} "
           f"{'rounds':>6} {'messages':>9}")
     verdicts = []
@@ -79,10 +89,18 @@ def speed() -> list[str]:
         graphs = {"complete": None,
                   f"disk r={radius:g} d={diameter(adj, m):g}": adj}
         for label, g in graphs.items():
-            ms, a = timed(name, with_graph(p, g))
+            ms, a = timed(name, with_graph(p, g), repeats)
             ms *= 1000
             disk = g is not None
             met = ms < target
+            if records is not None:
+                records.append({"formulation": name, "pursuers": m, "evaders": k,
+                                "graph": "disk" if disk else "complete",
+                                "radius": radius if disk else None,
+                                "diameter": float(diameter(adj, m)) if disk else None,
+                                "median_s": ms / 1000, "target_s": target / 1000,
+                                "met": bool(met), "rounds": int(a.info["rounds"]),
+                                "messages": int(a.info["messages"])})
             if disk or name == "grape":
                 verdicts.append(f"{name} {m}x{k} {label.split()[0]}: {ms:.1f} ms "
                                 f"({'met' if met else 'NOT met'}, target < {target:g} ms)")
@@ -91,7 +109,7 @@ def speed() -> list[str]:
     return verdicts
 
 
-def gaps() -> None:
+def gaps(seeds_per_size: int = SEEDS, records: list | None = None) -> None:
     print("\nprice of decentralisation (gaps to the milp optimum over the allocations that "
           "meet every constraint)")
     print(f"{'size':>7} {'graph':>9} {'formulation':>24} {'meets':>6} {'gap mean':>9} "
@@ -99,7 +117,7 @@ def gaps() -> None:
           f"{'nash':>5} {'ms':>7}")
     rng = np.random.default_rng(20261217)
     for m, k in GAP_SIZES:
-        seeds = rng.integers(2**31, size=SEEDS)
+        seeds = rng.integers(2**31, size=seeds_per_size)
         problems = [random_coalition(m, k, int(s)) for s in seeds]
         optimum = [allocopt.solve(p, "milp", time_limit=60) for p in problems]
         for graph in ("complete", "disk"):
@@ -121,6 +139,20 @@ def gaps() -> None:
                 good = [r[1] for r in rows if r[0]]
                 vs = [r[2] for r in rows if r[2] is not None]
                 nash = [r[5] for r in rows if r[5] is not None]
+                if records is not None:
+                    records.append({
+                        "pursuers": m, "evaders": k, "graph": graph, "formulation": name,
+                        "options": options, "label": label, "instances": len(rows),
+                        "meet": len(good),
+                        "gap_mean": float(np.mean(good)) if good else None,
+                        "gap_max": float(max(good)) if good else None,
+                        "vs_ta_p_mean": float(np.mean(vs)) if vs else None,
+                        "short_mean": float(np.mean([r[7] for r in rows])),
+                        "rounds_mean": float(np.mean([r[3] for r in rows])),
+                        "messages_mean": float(np.mean([r[4] for r in rows])),
+                        "nash_stable": sum(nash) if nash else None,
+                        "nash_checked": len(nash),
+                        "solve_mean_s": float(np.mean([r[6] for r in rows]))})
                 print(f"{f'{m}x{k}':>7} {graph:>9} {label:>24} {len(good):>3}/{len(rows):<2} "
                       f"{_pct(np.mean(good) if good else None):>9} "
                       f"{_pct(max(good) if good else None):>8} "
@@ -136,10 +168,27 @@ def _pct(x: float | None) -> str:
     return "-" if x is None else f"{100 * x:.1f}%"
 
 
-def main() -> int:
-    verdicts = speed()
-    gaps()
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true",
+                    help="3 solves per speed figure, 2 seeds per size (a smoke run)")
+    ap.add_argument("--out", type=Path,
+                    default=Path(__file__).parent / "results" / "decentralised.json")
+    args = ap.parse_args(argv)
+    repeats, seeds = (3, 2) if args.quick else (REPEATS, SEEDS)
+    record = machine()  # before the run: its load average is the one the run starts under
+    t0 = time.perf_counter()
+    speed_rows: list = []
+    gap_rows: list = []
+    verdicts = speed(repeats, speed_rows)
+    gaps(seeds, gap_rows)
     print("\n" + "\n".join(verdicts))
+    doc = {"benchmark": "bench_decentralised", "quick": args.quick, "repeats": repeats,
+           "seeds": seeds, "wall_s": time.perf_counter() - t0, "speed": speed_rows,
+           "gaps": gap_rows, "machine": record}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(doc, indent=2) + "\n")
+    print(f"wrote {args.out}")
     return 0
 
 

@@ -16,12 +16,17 @@ Every ``lp`` call is a fresh instance on a fresh problem (cvxpy compilation incl
 The machine's load average is printed: the development machine is shared, so time ratios
 (measured in the same run, interleaved) are the figures to read, not absolute times.
 
+Writes ``benchmarks/results/bench_lp.json`` (``--out``): every figure above, the targets,
+the run's parameters (``"quick": true`` for a smoke run) and the machine (its load average at
+the start; the load average at the end beside it). docs/formulations.md renders from it.
+
 Run: ``python benchmarks/bench_lp.py`` (``--quick`` for a smoke run with fewer seeds).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -93,6 +98,11 @@ def _gap(value: float, reference: float) -> float:
     return (value - reference) / max(abs(reference), 1e-12)
 
 
+def _plain(value):
+    """A numpy scalar as the Python number it holds (for ``json.dumps``)."""
+    return value.item()
+
+
 def _lp(problem, **opts):
     return allocopt.make("lp", **opts).solve(problem)
 
@@ -112,7 +122,8 @@ def bench_hungarian(repeats: int) -> dict:
         a = f.solve(cost)
         th.append(time.perf_counter() - t0)
     assert a.status == "optimal" and np.isclose(a.objective, cost[r, c].sum())
-    out = {"hungarian_s": float(np.median(th)), "lsa_s": float(np.median(ts))}
+    out = {"hungarian_s": float(np.median(th)), "lsa_s": float(np.median(ts)),
+           "size": 1000, "repeats": repeats}
     out["ratio"] = out["hungarian_s"] / out["lsa_s"]
     print(f"hungarian 1000x1000: {out['hungarian_s'] * 1e3:.1f} ms, linear_sum_assignment "
           f"{out['lsa_s'] * 1e3:.1f} ms (medians of {repeats} interleaved): "
@@ -144,8 +155,8 @@ def bench_orlib() -> dict:
                   f"{e.solve_time_s:6.3f}")
     feas = sum(r[0] for r in rows)
     fbn = sum(r[2] for r in rows)
-    out = {"n": len(rows), "feasible": feas, "fallbacks": fbn,
-           "mean_gap": float(np.mean([r[1] for r in rows])),
+    out = {"instances": ["gap1", "gap2", "gap3", "gap12"], "n": len(rows), "feasible": feas,
+           "fallbacks": fbn, "mean_gap": float(np.mean([r[1] for r in rows])),
            "worst_gap": float(np.max([r[1] for r in rows])),
            "lp_s": float(np.mean([r[3] for r in rows])),
            "milp_s": float(np.mean([r[4] for r in rows]))}
@@ -180,7 +191,8 @@ def bench_generated(sizes, seeds: int, milp_limit: float) -> dict:
                       f"{e.status:>8} {sign * bnd:9.1f} {vs_milp:8.2%} {vs_bound:8.2%} "
                       f"{'y' if fb else '-':>3} {a.solve_time_s:6.2f} {e.solve_time_s:6.2f}")
     arr = np.array([r[1] for r in rows], dtype=float)
-    out = {"n": len(rows), "feasible": sum(r[0] for r in rows),
+    out = {"types": ["C", "D", "E"], "sizes": [list(x) for x in sizes], "seeds": seeds,
+           "milp_limit_s": milp_limit, "n": len(rows), "feasible": sum(r[0] for r in rows),
            "fallbacks": sum(r[3] for r in rows),
            "mean_gap_milp": float(np.nanmean(arr)), "worst_gap_milp": float(np.nanmax(arr)),
            "mean_gap_bound": float(np.nanmean([r[2] for r in rows])),
@@ -214,7 +226,8 @@ def bench_coalition(cases) -> dict:
             tm.append(e.solve_time_s)
             fb += bool(a.info.get("fallback"))
         r = {"mean_gap": float(np.mean(gaps)), "worst_gap": float(np.max(gaps)),
-             "lp_s": float(np.mean(tl)), "milp_s": float(np.mean(tm)), "fallbacks": fb}
+             "lp_s": float(np.mean(tl)), "milp_s": float(np.mean(tm)), "fallbacks": fb,
+             "pursuers": m, "evaders": k, "n": n, "mean_bound_gap": float(np.mean(bg))}
         r["ratio"] = r["lp_s"] / r["milp_s"]
         out[(m, k)] = r
         print(f"{f'{m}x{k}':>8} {n:3d} {r['mean_gap']:9.3%} {r['worst_gap']:9.3%} "
@@ -233,14 +246,21 @@ def bench_large(limit: float) -> dict:
           f"{a.objective:.4f}, bound {a.lower_bound:.4f} (gap {a.info['gap']:.2%}), "
           f"{a.solve_time_s:.2f} s (LP {a.info['lp_time_s']:.2f} s, repair "
           f"{a.info.get('repair_time_s', 0):.2f} s): better than the milp incumbent: {better}")
-    return {"lp": a.objective, "lp_s": a.solve_time_s, "milp": big.objective,
-            "milp_status": big.status, "better": better}
+    return {"pursuers": 1000, "evaders": 200, "milp_limit_s": limit, "lp": a.objective,
+            "lp_bound": a.lower_bound, "lp_gap": a.info["gap"], "lp_status": a.status,
+            "lp_s": a.solve_time_s, "milp": big.objective, "milp_bound": big.lower_bound,
+            "milp_s": big.solve_time_s, "milp_status": big.status, "better": better}
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer seeds and sizes (smoke run)")
+    ap.add_argument("--out", type=Path,
+                    default=Path(__file__).parent / "results" / "bench_lp.json")
     args = ap.parse_args(argv)
+    from measure_times import machine  # here: tests import this file as benchmarks.bench_lp
+
+    record = machine()  # at the start; the load average at the end is stored beside it
     print(f"load average at start: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     t0 = time.perf_counter()
     h = bench_hungarian(3 if args.quick else 9)
@@ -250,8 +270,8 @@ def main(argv: list[str] | None = None) -> int:
     n = 5 if args.quick else 30
     co = bench_coalition([((10, 5), n), ((50, 20), n), ((200, 50), n)])
     lg = bench_large(10.0 if args.quick else 30.0)
-    print(f"\nload average at end: {os.getloadavg()[0]:.2f}; "
-          f"run time {time.perf_counter() - t0:.0f} s")
+    run_time = time.perf_counter() - t0
+    print(f"\nload average at end: {os.getloadavg()[0]:.2f}; run time {run_time:.0f} s")
     print("\ntargets:")
     checks = [
         ("hungarian / linear_sum_assignment <= 1.2", h["ratio"] <= 1.2, f"{h['ratio']:.3f}"),
@@ -273,6 +293,16 @@ def main(argv: list[str] | None = None) -> int:
                 lg["better"] and lg["lp_s"] < 2.0, f"{lg['lp_s']:.2f} s")]
     for text, ok, value in checks:
         print(f"  {'met   ' if ok else 'MISSED'} {text}: {value}")
+    doc = {"benchmark": "bench_lp", "quick": args.quick, "hungarian": h, "orlib": g,
+           "generated": gen, "coalition": {f"{m}x{k}": r for (m, k), r in co.items()},
+           "large": lg, "run_time_s": run_time,
+           "load_average_end": [round(x, 2) for x in os.getloadavg()],
+           "targets": [{"target": text, "met": bool(ok), "value": str(value)}
+                       for text, ok, value in checks],
+           "machine": record}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(doc, indent=2, default=_plain) + "\n")
+    print(f"wrote {args.out}")
     return 0
 
 

@@ -8,16 +8,23 @@ script measures it with allocopt itself: random section-5.3 scenarios (seeds fro
 targets on the same scenarios, and reports censored runs, mean and worst pursuit time, and
 how often the most neurotic pursuer is allocated.
 
+Writes ``benchmarks/results/decay_target.json`` (``--out``): one row per configuration, the
+run's parameters and the machine; docs/model.md 3.4 renders its table from it.
+
 Run: ``python benchmarks/decay_target.py [--trials 200] [--pursuers 10] [--evaders 5]``
+(``--trials 5`` for a smoke run: the file records the trial count, and the pages say it)
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
+from measure_times import machine  # the machine record every results file carries
 
 import allocopt
 
@@ -44,7 +51,11 @@ def main(argv=None) -> int:
     ap.add_argument("--evaders", type=int, default=5)
     ap.add_argument("--seed", type=int, default=20261212)
     ap.add_argument("--decay-base", type=float, default=0.05)
+    ap.add_argument("--out", type=Path,
+                    default=Path(__file__).parent / "results" / "decay_target.json")
     args = ap.parse_args(argv)
+    record = machine()  # before the run: its load average is the one the run starts under
+    rows = []
     seeds = np.random.SeedSequence(args.seed).spawn(args.trials)
     configs = [(t, n, f) for f in (True, False)
                for t, n in (("resting", "minmax"), ("zero", "minmax"), ("zero", "fixed"))]
@@ -65,11 +76,26 @@ def main(argv=None) -> int:
                 times.append(r.total_time)
             shares.append(share)
         t = np.array(times)
+        wall = time.perf_counter() - t0
+        rows.append({"decay_target": target, "ce_normalization": norm, "fill_spare": fill,
+                     "trials": args.trials, "censored": censored,
+                     "mean_time": float(t.mean()) if t.size else None,
+                     "worst_time": float(t.max()) if t.size else None,
+                     "neurotic_share": None if np.all(np.isnan(shares))
+                     else float(np.nanmean(shares)), "wall_s": wall})
         mean = f"{t.mean():.1f}" if t.size else "-"
         worst = f"{t.max():.1f}" if t.size else "-"
         print(f"{target:>12} {norm:>8} {fill!s:>10} {censored:>5}/{args.trials:<3} {mean:>10} "
               f"{worst:>7} "
-              f"{np.nanmean(shares):>30.1%} {time.perf_counter() - t0:>7.1f}")
+              f"{np.nanmean(shares):>30.1%} {wall:>7.1f}")
+    doc = {"benchmark": "decay_target", "trials": args.trials, "pursuers": args.pursuers,
+           "evaders": args.evaders, "seed": args.seed, "decay_base": args.decay_base,
+           "t_max": allocopt.random_scenario(args.pursuers, args.evaders,
+                                             rng=np.random.default_rng(0)).simulation["t_max"],
+           "rows": rows, "machine": record}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(doc, indent=2) + "\n")
+    print(f"wrote {args.out}")
     return 0
 
 

@@ -35,15 +35,9 @@ NOT_MEASURED = {
     ("experiments.md", "| key | meaning |"): "what the statistics keys mean",
     ("model.md", "| parameter | default | where | why |"): "defaults and their reasons",
 }
-#: (page, header) -> the benchmark script that must write a results file for it (to do)
-STILL_TYPED = {
-    ("formulations.md", "| instances | `lp` | against | time `lp` / `milp` |"):
-        "benchmarks/bench_lp.py",
-    ("formulations.md", "| size | graph | formulation | meet every constraint | gap to milp | "
-                        "vs TA_P | rounds | messages |"): "benchmarks/bench_decentralised.py",
-    ("model.md", "| decay_target | C_E normalisation | fill_spare | censored | mean time | "
-                 "worst | neurotic allocated |"): "benchmarks/decay_target.py",
-}
+#: (page, header) -> the benchmark script that must write a results file for it (to do):
+#: none left; a new measured table typed by hand goes here until its script writes a file
+STILL_TYPED: dict[tuple[str, str], str] = {}
 
 
 def pages() -> list[Path]:
@@ -107,6 +101,10 @@ RENDERED = {  # page -> the docs_numbers calls its executed blocks make
     "benchmarks.md": ['alloc_table("alloc_paper")', 'alloc_table("alloc_coalition")',
                       'alloc_table("alloc_coalition_large")', 'alloc_table("alloc_orlib")'],
     "experiments.md": ["results_load()"],
+    "model.md": ["decay_run()", "decay_table()", "decay_claims()"],
+    "simulator.md": ["decay_claims()"],
+    "formulations.md": ["lp_run()", "lp_table()", "hungarian_speed()", "large_team()",
+                        "decentralised_speed()", "decentralised_table()"],
 }
 
 
@@ -158,6 +156,106 @@ def test_the_allocation_tables_are_the_files_numbers():
                       f"{s['solved']} | {n.pct(s['gap_mean'])} | {n.pct(s['gap_max'])} | " \
                       f"{n.ms(s['time_sgm_s'])} |"
                 assert row in text, (name, row)
+
+
+def test_the_decay_table_is_the_files_numbers():
+    n = numbers()
+    doc = json.loads((RESULTS / "decay_target.json").read_text())
+    lines = n.decay_table().splitlines()[2:]
+    assert len(lines) == len(doc["rows"]) == 6
+    for line, r in zip(lines, doc["rows"], strict=True):
+        assert line == (f"| {r['decay_target']} | {r['ce_normalization']} | "
+                        f"{'on' if r['fill_spare'] else 'off'} | {r['censored']}/{doc['trials']} "
+                        f"| {n.num(r['mean_time'], 1)} | {n.num(r['worst_time'], 1)} | "
+                        f"{n.pct1(r['neurotic_share'])} |")
+    z = next(r for r in doc["rows"] if (r["decay_target"], r["ce_normalization"],
+                                        r["fill_spare"]) == ("zero", "minmax", False))
+    claims = n.decay_claims()
+    assert f"{z['censored']} of {doc['trials']} runs are censored" in claims
+    assert f"({n.pct1(z['neurotic_share'])} against " in claims
+    assert f"--trials {doc['trials']}`: {doc['trials']} random" in n.decay_run()
+
+
+def test_the_decay_claims_follow_the_numbers():
+    n = numbers()
+    doc = json.loads((RESULTS / "decay_target.json").read_text())
+
+    def run(censored, shares, trials=200):
+        rows = [dict(r) for r in doc["rows"]]
+        for r in rows:
+            key = (r["decay_target"], r["ce_normalization"], r["fill_spare"])
+            r["censored"], r["neurotic_share"] = censored.get(key, 0), shares.get(key, 1.0)
+        return n.decay_claims({**doc, "trials": trials, "rows": rows})
+
+    zero, rest = ("zero", "minmax", False), ("resting", "minmax", False)
+    text = run({zero: 11, rest: 1}, {zero: 0.527, rest: 0.265})
+    assert "no run of 200 is censored under any decay target" in text
+    assert "2.0 times as often as under `resting`" in text
+    assert "reproduces the direction of that finding, not its size" in text
+    assert "smoke run" not in text
+    text = run({zero: 1, rest: 3, ("zero", "minmax", True): 2}, {zero: 0.3, rest: 0.3}, 5)
+    assert "2 of 5 with `zero` + `minmax`" in text and "about as often as" in text
+    assert "does not reproduce that finding" in text
+    assert "a smoke run, 5 trials" in text
+
+
+def test_the_decentralised_figures_are_the_files_numbers():
+    n = numbers()
+    doc = json.loads((RESULTS / "decentralised.json").read_text())
+    table = n.decentralised_table()
+    shown = [r for r in doc["gaps"]
+             if r["formulation"] != "hungarian" or r["graph"] == "complete"]
+    assert len(table.split("\n\n", 1)[1].splitlines()) == len(shown) + 2
+    for r in shown:
+        if r["formulation"] == "hungarian":
+            continue
+        gap = "-" if r["gap_mean"] is None else f"{100 * r['gap_mean']:.0f} %"
+        vs = "-" if r["vs_ta_p_mean"] is None else f"{100 * r['vs_ta_p_mean']:+.1f} %"
+        cells = f"| {r['meet']}/{r['instances']} | {gap} | {vs} | {r['rounds_mean']:.0f} |"
+        assert cells in table, cells
+    speed = n.decentralised_speed()
+    for r in doc["speed"]:
+        assert f"{1000 * r['median_s']:.1f} ms over " in speed
+        assert f"({r['rounds']} rounds)" in speed
+    assert ("smoke run" in speed) == bool(doc["quick"]) == ("smoke run" in table)
+    full = {**doc, "quick": False}
+    assert "smoke run" not in n.decentralised_speed(full) + n.decentralised_table(full)
+
+
+def test_the_lp_figures_are_the_files_numbers():
+    n = numbers()
+    doc = json.loads((RESULTS / "bench_lp.json").read_text())
+    table = n.lp_table()
+    o = doc["orlib"]
+    assert f"| {o['feasible']}/{o['n']} feasible, " in table
+    assert f"| {n.secs(o['lp_s'])} / {n.secs(o['milp_s'])} |" in table
+    for c in doc["coalition"].values():
+        assert (f"| `random_coalition` {c['pursuers']} x {c['evaders']} ({c['n']}) | mean "
+                f"{n.pct_small(c['mean_gap'])}, worst {n.pct_small(c['worst_gap'])} | "
+                f"`milp` optimum | {c['ratio']:.3g} |") in table
+    assert f"in {doc['large']['lp_s']:.2f} s |" in table
+    run = n.lp_run()
+    load = doc["machine"]["load_average_1_5_15"][0]
+    assert f"load average {load:.1f} at the start, {doc['load_average_end'][0]:.1f} at the end" \
+        in run
+    hung = n.hungarian_speed()
+    assert f"took {doc['hungarian']['ratio']:.2f} x the time" in hung
+    assert ("smoke run" in run) == bool(doc["quick"]) == ("smoke run" in hung)
+    assert "--quick" not in n.lp_run({**doc, "quick": False})
+
+
+def test_the_large_team_sentence_is_the_files_numbers():
+    n = numbers()
+    doc = json.loads((RESULTS / "large_team.json").read_text())
+    text = n.large_team()
+    assert f"A pursuit of {doc['pursuers']} pursuers and {doc['evaders']} evaders" in text
+    for r in doc["rows"]:
+        assert f"with `{r['name']}` it " in text
+        if "error" not in r:
+            assert f"in {r['wall_s']:.1f} s and {r['peak_rss_mib']:.0f} MiB" in text
+    small = (doc["pursuers"], doc["evaders"]) != (1000, 200)
+    assert ("smoke run" in text) == small
+    assert "smoke run" not in n.large_team({**doc, "pursuers": 1000, "evaders": 200})
 
 
 def test_the_readme_states_no_time_but_where_it_is_measured():

@@ -16,6 +16,10 @@ file (``benchmarks/results/``)                      written by
 ``reproduce_table3.json``, ``reproduce_...json``    ``benchmarks/docs_results.py``
 ``bench_alloc_*.json``                              ``benchmarks/docs_results.py``
 ``results_load.json``                               ``benchmarks/bench_results_load.py``
+``decay_target.json``                               ``benchmarks/decay_target.py``
+``decentralised.json``                              ``benchmarks/bench_decentralised.py``
+``bench_lp.json``                                   ``benchmarks/bench_lp.py``
+``large_team.json``                                 ``benchmarks/bench_large_team.py``
 =================================================  =========================================
 
 ``tests/test_docs_numbers.py`` checks that no page types a measured table and that these
@@ -255,6 +259,264 @@ def alloc_table(name: str) -> str:
         head += f" (**{d['transcribed']}**)"
     return head + "\n\n" + md_table(["group", "label", "feasible", "optimal", "mean gap",
                                      "worst gap", "time (sgm)"], rows)
+
+
+
+# --------------------------------------------------------------------------- model, formulations
+def smoke(what: str, command: str) -> str:
+    """The note a smoke run's figures carry: its size, and the command of the full run."""
+    return f" (**a smoke run, {what}: the full run is `{command}`**)"
+
+
+def pct1(v: Any) -> str:
+    return "-" if v is None else f"{100 * v:.1f} %"
+
+
+def pct_small(v: Any) -> str:
+    """A relative gap: two decimals, three below 0.1 % (``0.006 %``)."""
+    if v is None:
+        return "-"
+    if v == 0:
+        return "0 %"
+    return f"{100 * v:.2f} %" if abs(v) >= 0.001 else f"{100 * v:.3f} %"
+
+
+def secs(v: Any) -> str:
+    """Seconds to three significant digits (``0.047 s``, ``15.1 s``)."""
+    return "-" if v is None else f"{v:.3g} s"
+
+
+DECAY_FULL_TRIALS = 200  # the run docs/model.md 3.4 is written for
+
+
+def _decay(d: dict[str, Any]) -> dict[tuple[str, str, bool], dict[str, Any]]:
+    return {(r["decay_target"], r["ce_normalization"], r["fill_spare"]): r for r in d["rows"]}
+
+
+def _decay_smoke(d: dict[str, Any]) -> str:
+    if d["trials"] >= DECAY_FULL_TRIALS:
+        return ""
+    return smoke(f"{d['trials']} trials, too few to read the counts",
+                 f"python benchmarks/decay_target.py --trials {DECAY_FULL_TRIALS}")
+
+
+def decay_run(d: dict[str, Any] | None = None) -> str:
+    """The run behind the table of docs/model.md 3.4: command, sizes, seeds, time, machine."""
+    d = d or load("decay_target")
+    n = d["trials"]
+    wall = sum(r["wall_s"] for r in d["rows"])
+    return (f"The run, `python benchmarks/decay_target.py --trials {n}`: {n} random "
+            f"{d['pursuers']} x {d['evaders']} scenarios (`SeedSequence({d['seed']})"
+            f".spawn({n})`), `decay_base` {d['decay_base']:g}, `t_max` {d['t_max']:g}; "
+            f"{duration(wall)} ({machine(d['machine'])}){_decay_smoke(d)}.")
+
+
+def decay_table(d: dict[str, Any] | None = None) -> str:
+    """The table of docs/model.md 3.4, from ``decay_target.json``."""
+    d = d or load("decay_target")
+    rows = [[r["decay_target"], r["ce_normalization"], "on" if r["fill_spare"] else "off",
+             f"{r['censored']}/{r['trials']}", num(r["mean_time"], 1), num(r["worst_time"], 1),
+             pct1(r["neurotic_share"])] for r in d["rows"]]
+    return md_table(["decay_target", "C_E normalisation", "fill_spare", "censored",
+                     "mean time", "worst", "neurotic allocated"], rows)
+
+
+def _as_often(a: float | None, b: float | None) -> str:
+    """``2.0 times as often as``, ``more often than``, ``about as often as``, ..."""
+    if a is None or b is None:
+        return "(no allocation after t = 100 to count) as often as"
+    if b == 0:
+        return "more often than" if a > 0 else "as often (never) as"
+    ratio = a / b
+    if ratio >= 1.1:
+        return f"{ratio:.1f} times as often as"
+    return "about as often as" if ratio > 1 / 1.1 else f"less often ({ratio:.2f} times) than"
+
+
+PROTOTYPE_CENSORED = (49, 200)  # an earlier prototype's count (not a run of this project)
+
+
+def decay_claims(d: dict[str, Any] | None = None) -> str:
+    """What the table of docs/model.md 3.4 shows, in words computed from its numbers."""
+    d = d or load("decay_target")
+    n, rows = d["trials"], _decay(d)
+    on = {k: r["censored"] for k, r in rows.items() if k[2]}
+    if not any(on.values()):
+        first = f"With `fill_spare` on no run of {n} is censored under any decay target"
+    else:
+        first = "With `fill_spare` on, runs censored: " + ", ".join(
+            f"{c} of {n} with `{t}` + `{m}`" for (t, m, _), c in on.items())
+    z, r, f = rows["zero", "minmax", False], rows["resting", "minmax", False], \
+        rows["zero", "fixed", False]
+    shows = z["censored"] > max(r["censored"], f["censored"])
+    second = (f"With `fill_spare` off, under `zero` + `minmax` the most neurotic pursuer is "
+              f"allocated {_as_often(z['neurotic_share'], r['neurotic_share'])} under "
+              f"`resting` late in a run ({pct1(z['neurotic_share'])} against "
+              f"{pct1(r['neurotic_share'])}), and {z['censored']} of {n} runs are censored at "
+              f"`t_max`, against {r['censored']} with the default `resting` target and "
+              f"{f['censored']} with `fixed` normalisation")
+    a, b = PROTOTYPE_CENSORED
+    if not shows:
+        third = (f"An earlier prototype had reported {a} of {b} censored TA_P runs; this run "
+                 "does not reproduce that finding (`zero` + `minmax` censors no more runs "
+                 "than the other two)")
+    else:
+        size = "not its size" if z["censored"] / n < 0.5 * a / b else "and about its size"
+        third = (f"An earlier prototype had reported {a} of {b} censored TA_P runs; this run "
+                 f"reproduces the direction of that finding, {size}")
+    return f"{first}. {second}. {third}{_decay_smoke(d)}."
+
+
+def _dec_smoke(d: dict[str, Any]) -> str:
+    return "" if not d.get("quick") else smoke(
+        f"{d['repeats']} solves per speed figure, {d['seeds']} seeds per size",
+        "python benchmarks/bench_decentralised.py")
+
+
+def decentralised_speed(d: dict[str, Any] | None = None) -> str:
+    """The speed figures of ``cbaa`` and ``grape`` (docs/formulations.md)."""
+    d = d or load("decentralised")
+    parts = []
+    names = list(dict.fromkeys(r["formulation"] for r in d["speed"]))
+    for name in names:
+        rows = [r for r in d["speed"] if r["formulation"] == name]
+        graphs = []
+        for r in rows:
+            where = ("the complete graph" if r["graph"] == "complete" else
+                     f"the sparsest connected disk graph, diameter {r['diameter']:g}")
+            graphs.append(f"{1000 * r['median_s']:.1f} ms over {where} ({r['rounds']} rounds)")
+        met = all(r["met"] for r in rows)
+        parts.append(f"`{name}` on {rows[0]['pursuers']} pursuers x {rows[0]['evaders']} "
+                     f"evaders in " + " and ".join(graphs) +
+                     f" (target under {1000 * rows[0]['target_s']:g} ms: "
+                     f"{'met' if met else '**not met**'})")
+    return ("`benchmarks/bench_decentralised.py` measured " + "; ".join(parts) +
+            f"; medians of {d['repeats']} solves ({machine(d['machine'])}){_dec_smoke(d)}.")
+
+
+def decentralised_table(d: dict[str, Any] | None = None) -> str:
+    """The price of decentralisation (docs/formulations.md): the heading line and the table.
+
+    ``hungarian`` is centralised: its row is shown once per size (it ignores the graph).
+    """
+    d = d or load("decentralised")
+    rows = []
+    for r in d["gaps"]:
+        if r["formulation"] == "hungarian" and r["graph"] != "complete":
+            continue
+        label = "`hungarian` (TA_P)" if r["formulation"] == "hungarian" else \
+            f"`{r['formulation']}`" + "".join(f", `{k}={v}`" for k, v in r["options"].items())
+        vs = r["vs_ta_p_mean"]
+        vs = "-" if vs is None else "0" if r["formulation"] == "hungarian" else \
+            f"{100 * vs:+.1f} %"
+        gap = "-" if r["gap_mean"] is None else f"{100 * r['gap_mean']:.0f} %"
+        spent = r["rounds_mean"] > 0
+        rows.append([f"{r['pursuers']} x {r['evaders']}",
+                     "complete" if r["graph"] == "complete" else "sparsest disk", label,
+                     f"{r['meet']}/{r['instances']}", gap, vs,
+                     f"{r['rounds_mean']:.0f}" if spent else "-",
+                     f"{r['messages_mean']:,.0f}".replace(",", " ") if spent else "-"])
+    head = (f"{d['seeds']} seeds per size; rounds and messages are means; "
+            f"{machine(d['machine'])}{_dec_smoke(d)}")
+    return head + "\n\n" + md_table(["size", "graph", "formulation", "meet every constraint",
+                                     "gap to milp", "vs TA_P", "rounds", "messages"], rows)
+
+
+def _lp_smoke(d: dict[str, Any]) -> str:
+    return "" if not d.get("quick") else smoke(
+        f"{d['coalition']['10x5']['n']} seeds per size, fewer and smaller generated "
+        "instances, shorter `milp` limits", "python benchmarks/bench_lp.py")
+
+
+def lp_run(d: dict[str, Any] | None = None) -> str:
+    """How the ``lp`` table of docs/formulations.md was measured, with the load average."""
+    d = d or load("bench_lp")
+    m = d["machine"]
+    start = m.get("load_average_1_5_15") or [None]
+    end = d.get("load_average_end") or [None]
+    cmd = "python benchmarks/bench_lp.py" + (" --quick" if d.get("quick") else "")
+    return (f"Measured by `{cmd}` in one run of {duration(d['run_time_s'])} on the project's "
+            f"{m['cores']}-core machine, shared with other work (load average "
+            f"{num(start[0], 1)} at the start, {num(end[0], 1)} at the end, "
+            f"{str(m.get('date', ''))[:10]}; every `lp` call a fresh instance on a fresh "
+            "problem, cvxpy compilation included; times of `lp` and `milp` interleaved "
+            f"instance by instance){_lp_smoke(d)}:")
+
+
+def _above(v: float | None, what: str) -> str:
+    if v is None:
+        return f"- against {what}"
+    return f"{pct_small(abs(v))} {'above' if v >= 0 else 'below'} {what}"
+
+
+def _fallbacks(k: int) -> str:
+    return "no fallback" if k == 0 else f"the `milp` fallback on {k}"
+
+
+def lp_table(d: dict[str, Any] | None = None) -> str:
+    """The ``lp`` table of docs/formulations.md, from ``bench_lp.json``."""
+    d = d or load("bench_lp")
+    o, g, lg = d["orlib"], d["generated"], d["large"]
+    sizes = [f"{a} x {b}" for a, b in g["sizes"]]
+    sizes = sizes[0] if len(sizes) == 1 else f"{sizes[0]} to {sizes[-1]}"
+    incumbent = f"`milp`'s {g['milp_limit_s']:g} s incumbent"
+    rows = [
+        [f"OR-Library GAP {', '.join(o['instances'])} ({o['n']})",
+         f"{o['feasible']}/{o['n']} feasible, {_fallbacks(o['fallbacks'])}, mean "
+         f"{pct_small(o['mean_gap'])} below the known optimum (worst "
+         f"{pct_small(o['worst_gap'])})", "known optima", f"{secs(o['lp_s'])} / "
+         f"{secs(o['milp_s'])}"],
+        [f"generated GAP, types {', '.join(g['types'])}, {sizes} ({g['n']})",
+         f"{g['feasible']}/{g['n']} feasible, {_fallbacks(g['fallbacks'])}; mean "
+         f"{_above(g['mean_gap_milp'], incumbent)} (worst "
+         f"{pct_small(g['worst_gap_milp'])}), {_above(g['mean_gap_bound'], 'the best bound')}",
+         f"`milp`, {g['milp_limit_s']:g} s", f"{secs(g['lp_s'])} / {secs(g['milp_s'])}"],
+    ]
+    for c in d["coalition"].values():
+        rows.append([f"`random_coalition` {c['pursuers']} x {c['evaders']} ({c['n']})",
+                     f"mean {pct_small(c['mean_gap'])}, worst {pct_small(c['worst_gap'])}",
+                     "`milp` optimum", f"{c['ratio']:.3g}"])
+    milp = (f"`milp`: no incumbent in {lg['milp_limit_s']:g} s" if lg["milp"] is None else
+            f"`milp` stopped at {lg['milp_limit_s']:g} s: {lg['milp']:.2f} (bound "
+            f"{num(lg['milp_bound'])})")
+    rows.append([f"`random_coalition` {lg['pursuers']} x {lg['evaders']}",
+                 f"{lg['lp']:.2f} (bound {num(lg['lp_bound'])}) in {lg['lp_s']:.2f} s", milp,
+                 ""])
+    return md_table(["instances", "`lp`", "against", "time `lp` / `milp`"], rows)
+
+
+def hungarian_speed(d: dict[str, Any] | None = None) -> str:
+    """``hungarian`` against raw ``linear_sum_assignment`` (docs/formulations.md)."""
+    d = d or load("bench_lp")
+    h = d["hungarian"]
+    return (f"`hungarian` on a {h['size']} x {h['size']} one-to-one matrix took "
+            f"{h['ratio']:.2f} x the time of `linear_sum_assignment` on it (medians of "
+            f"{h['repeats']} interleaved runs, `python benchmarks/bench_lp.py`; target at most "
+            f"1.2 x){_lp_smoke(d)}.")
+
+
+LARGE_TEAM = (1000, 200)  # the size bench_large_team.py is written for
+
+
+def large_team(d: dict[str, Any] | None = None) -> str:
+    """The pursuit of a large team (``benchmarks/bench_large_team.py``, docs/formulations.md)."""
+    d = d or load("large_team")
+    parts = []
+    for r in d["rows"]:
+        if "error" in r:
+            parts.append(f"with `{r['name']}` it failed ({r['error']})")
+            continue
+        end = "ran to the end" if r["status"] == "terminated" else \
+            f"stopped `{r['status']}` ({r['captured']} of {r['evaders']} captured)"
+        parts.append(f"with `{r['name']}` it {end} in {r['wall_s']:.1f} s and "
+                     f"{r['peak_rss_mib']:.0f} MiB ({r['reallocations']} re-allocations, load "
+                     f"average {r['load_before'][0]:.1f} before)")
+    m, k = d["pursuers"], d["evaders"]
+    note = "" if (m, k) == LARGE_TEAM else smoke(
+        f"{m} x {k}", "python benchmarks/bench_large_team.py")
+    return (f"A pursuit of {m} pursuers and {k} evaders (`python benchmarks/bench_large_team.py`"
+            f", target under 2 minutes and 4 GiB): " + "; ".join(parts) +
+            f" ({machine(d['machine'])}){note}.")
 
 
 
