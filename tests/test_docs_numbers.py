@@ -103,8 +103,8 @@ RENDERED = {  # page -> the docs_numbers calls its executed blocks make
     "experiments.md": ["results_load()"],
     "model.md": ["decay_run()", "decay_table()", "decay_claims()"],
     "simulator.md": ["decay_claims()"],
-    "formulations.md": ["lp_run()", "lp_table()", "hungarian_speed()", "large_team()",
-                        "decentralised_speed()", "decentralised_table()"],
+    "formulations.md": ["large_scale_table()", "lp_run()", "lp_table()", "hungarian_speed()",
+                        "large_team()", "decentralised_speed()", "decentralised_table()"],
 }
 
 
@@ -256,6 +256,17 @@ def test_the_large_team_sentence_is_the_files_numbers():
     small = (doc["pursuers"], doc["evaders"]) != (1000, 200)
     assert ("smoke run" in text) == small
     assert "smoke run" not in n.large_team({**doc, "pursuers": 1000, "evaders": 200})
+
+
+def test_the_large_scale_table_is_the_files_numbers():
+    n = numbers()
+    doc = json.loads((RESULTS / "large_scale.json").read_text())
+    text = n.large_scale_table()
+    for r in doc["rows"]:
+        assert f"| {r['pursuers']} x {r['evaders']} | {r['pairs']:,} | {r['status']} |" in text
+        assert f"| {100 * r['gap']:.2f} % | {r['solve_wall_s']:.1f} s |" in text
+    broken = {**doc, "rows": [{**doc["rows"][0], "target_met": False}]}
+    assert "**not met**" in n.large_scale_table(broken)
 
 
 def test_the_readme_states_no_time_but_where_it_is_measured():

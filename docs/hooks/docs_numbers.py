@@ -520,7 +520,24 @@ def large_team(d: dict[str, Any] | None = None) -> str:
 
 
 
-
+def large_scale_table(d: dict[str, Any] | None = None) -> str:
+    """``lp`` at 5 M and 20 M pairs (``benchmarks/bench_large_scale.py``, docs/formulations.md)."""
+    d = d or load("large_scale")
+    rows = []
+    for r in d["rows"]:
+        if "error" in r:
+            rows.append([f"{r['pursuers']} x {r['evaders']}", f"{r['pairs']:,}", "failed: "
+                         + r["error"], "-", "-", "-", "-", "-", "-"])
+            continue
+        per_pair = r["peak_rss_mib"] * 2**20 / r["pairs"]
+        rows.append([f"{r['pursuers']} x {r['evaders']}", f"{r['pairs']:,}", r["status"],
+                     pct(r["gap"]), f"{r['solve_wall_s']:.1f} s", f"{r['solve_cpu_s']:.1f} s",
+                     f"{r['peak_rss_mib']:.0f} MiB ({per_pair:.0f} B/pair)",
+                     f"{r['time_limit']:.0f} s",
+                     "met" if r.get("target_met") else "**not met**"])
+    return md_table(["size", "pairs", "status", "gap to bound", "solve wall", "solve CPU",
+                     "peak memory", "time_limit", "target"], rows) + (
+        f"\n\nMeasured by `python benchmarks/bench_large_scale.py` ({machine(d['machine'])}).")
 
 
 # --------------------------------------------------------------------------- at build time
