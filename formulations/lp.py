@@ -581,7 +581,7 @@ class LPRelaxation(Formulation):
                        effort=self.params["repair_effort"], deadline=deadline, info=info,
                        diversify=self.params["diversify"] and int(np.prod(problem.shape))
                        >= self.params["diversify_min_pairs"],
-                       rng=np.random.default_rng(self.params["seed"]))
+                       rng=np.random.default_rng(self.params["seed"]), rank=rc)
             info["repair_time_s"] = time.perf_counter() - t1
             lag = info.get("lagrangian", {}).get("bound", -np.inf)
             if lag > bound:  # the exact cover Lagrangian: at least as strong as the LP

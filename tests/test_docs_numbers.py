@@ -99,7 +99,8 @@ RENDERED = {  # page -> the docs_numbers calls its executed blocks make
                         "robustness_table()", "robustness_claims()", "robustness_run()",
                         "stated_time('reproduce_all')"],
     "benchmarks.md": ['alloc_table("alloc_paper")', 'alloc_table("alloc_coalition")',
-                      'alloc_table("alloc_coalition_large")', 'alloc_table("alloc_orlib")'],
+                      'alloc_table("alloc_coalition_large")', 'alloc_table("alloc_orlib")',
+                      "gap_large_table()", "gap_large_claims()"],
     "experiments.md": ["results_load()"],
     "model.md": ["decay_run()", "decay_table()", "decay_claims()"],
     "simulator.md": ["decay_claims()"],
@@ -267,6 +268,28 @@ def test_the_large_scale_table_is_the_files_numbers():
         assert f"| {100 * r['gap']:.2f} % | {r['solve_wall_s']:.1f} s |" in text
     broken = {**doc, "rows": [{**doc["rows"][0], "target_met": False}]}
     assert "**not met**" in n.large_scale_table(broken)
+
+
+def test_the_gap_large_figures_follow_the_file():
+    n = numbers()
+    runs = n.gap_large_runs()
+    table = n.gap_large_table()
+    for (t, m, jobs, seed), d in runs.items():
+        if "on" in d:
+            assert f"| {t} | {m} x {jobs} | {seed} |" in table
+            assert f"| {100 * d['on']['gap']:.2f} % |" in table
+
+    def row(gap, status="feasible"):
+        return {"on": {"type": "D", "m": 40, "n": 400, "seed": 0, "gap": gap, "wall_s": 9.0,
+                       "objective": 1.0, "bound": 1.0, "status": status, "load1": 1.0}}
+
+    good = {("D", 40, 400, 0): row(0.004), ("E", 40, 400, 0): row(0.002, "limit")}
+    text = n.gap_large_claims(good)
+    assert "**0.30 %** of its own bound on average and **0.40 %** at worst" in text
+    assert "are both met" in text and "1 of the 2 calls used the whole time limit" in text
+    bad = {**good, ("E", 80, 1600, 0): row(0.02)}
+    text = n.gap_large_claims(bad)
+    assert "not met: mean and worst" in text and "(D 40 x 400)" in text
 
 
 def test_the_readme_states_no_time_but_where_it_is_measured():

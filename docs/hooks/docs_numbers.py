@@ -33,6 +33,8 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 RESULTS = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
 
 
@@ -538,6 +540,71 @@ def large_scale_table(d: dict[str, Any] | None = None) -> str:
     return md_table(["size", "pairs", "status", "gap to bound", "solve wall", "solve CPU",
                      "peak memory", "time_limit", "target"], rows) + (
         f"\n\nMeasured by `python benchmarks/bench_large_scale.py` ({machine(d['machine'])}).")
+
+
+#: The issue-20 targets of ``lp`` on generated GAP (gap to its own bound, default options).
+GAP_TARGETS = {"mean": 0.005, "worst": 0.01}
+
+
+def gap_large_runs(path: Path | None = None) -> dict[tuple, dict[str, dict[str, Any]]]:
+    """``(type, agents, jobs, seed) -> {"off"|"on": row}`` of ``bench_gap_large.py``'s file."""
+    path = path or RESULTS / "gap_large_lp.jsonl"
+    runs: dict[tuple, dict[str, dict[str, Any]]] = {}
+    for line in path.read_text().splitlines():
+        if line.strip():
+            r = json.loads(line)
+            runs.setdefault((r["type"], r["m"], r["n"], r["seed"]), {})[r["diversify"]] = r
+    return dict(sorted(runs.items(), key=lambda x: (x[0][0], x[0][2], x[0][1], x[0][3])))
+
+
+def gap_large_table(runs: dict | None = None) -> str:
+    """lp on generated GAP C/D/E: the gap to its own bound, diversification off and on."""
+    runs = gap_large_runs() if runs is None else runs
+    rows = []
+    with_off = any("off" in d for d in runs.values())
+    for (t, m, n, seed), d in runs.items():
+        on, off = d.get("on"), d.get("off")
+        rows.append([t, f"{m} x {n}", str(seed)]
+                    + ([pct(off["gap"]) if off else "-"] if with_off else [])
+                    + [pct(on["gap"]) if on else "-",
+                       f"{on['objective']:.0f} / {on['bound']:.1f}" if on else "-",
+                       f"{on['wall_s']:.1f}" if on else "-", on["status"] if on else "-",
+                       f"{on['load1']:.1f}" if on else "-"])
+    return md_table(["type", "agents x jobs", "seed"]
+                    + (["gap, diversify off"] if with_off else [])
+                    + ["gap (defaults)", "objective / bound", "wall s", "status", "load"], rows)
+
+
+def gap_large_claims(runs: dict | None = None) -> str:
+    """The targets of lp on generated GAP, from the file: met or not, with the numbers."""
+    runs = gap_large_runs() if runs is None else runs
+    on = [d["on"] for d in runs.values() if "on" in d]
+    off = [d["off"] for d in runs.values() if "off" in d]
+    if not on:
+        return "The results file holds no run with the default options."
+    gaps = np.array([r["gap"] for r in on])
+    worst = on[int(gaps.argmax())]
+    met = {k: v for k, v in (("mean", gaps.mean() <= GAP_TARGETS["mean"]),
+                               ("worst", gaps.max() <= GAP_TARGETS["worst"]))}
+    loads = [r["load1"] for r in on]
+    cores = on[0].get("cores", 2)
+    limit = sum(r["status"] == "limit" for r in on)
+    verdict = "both met" if all(met.values()) else (
+        "not met: " + " and ".join(k for k, ok in met.items() if not ok))
+    text = (f"With its defaults `lp` ends within **{pct(gaps.mean())}** of its own bound on "
+            f"average and **{pct(gaps.max())}** at worst ({worst['type']} {worst['m']} x "
+            f"{worst['n']}) over these {len(on)} instances: the targets (mean "
+            f"{100 * GAP_TARGETS['mean']:.1f} %, worst {100 * GAP_TARGETS['worst']:.0f} %) "
+            f"are {verdict}. "
+            f"{limit} of the {len(on)} calls used the whole time limit (status `limit`); "
+            f"the others ended before it, when the search stalled. The 1-minute load "
+            f"average was {min(loads):.1f} to {max(loads):.1f} on "
+            f"the machine ({cores} cores).")
+    if off:
+        g = np.array([r["gap"] for r in off])
+        text += (f" With the diversification off (`diversify: false`) the mean is {pct(g.mean())}"
+                 f" and the worst {pct(g.max())}.")
+    return text
 
 
 # --------------------------------------------------------------------------- at build time

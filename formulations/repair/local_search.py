@@ -47,6 +47,9 @@ class LocalSearch:
         penalty weights start on the costs' scale.
     targets : int, default 16
         The cheapest teams each pursuer considers.
+    rank : (m, k) array, optional
+        What "cheapest" means for the candidate teams (default the cost): e.g. the LP's
+        reduced costs, which also price the capacity a pair uses.
 
     Examples
     --------
@@ -59,7 +62,8 @@ class LocalSearch:
     ([0, 1, 0], 4.0)
     """
 
-    def __init__(self, problem: AllocationProblem, cost_scale: float, targets: int = 16):
+    def __init__(self, problem: AllocationProblem, cost_scale: float, targets: int = 16,
+                 rank: np.ndarray | None = None):
         m, k = problem.shape
         self.m, self.k = m, k
         C = problem.cost / cost_scale
@@ -83,7 +87,9 @@ class LocalSearch:
         if k <= targets:
             teams = np.broadcast_to(np.arange(k), (m, k))
         else:
-            teams = np.argpartition(np.where(fin, C, np.inf), targets - 1, axis=1)[:, :targets]
+            key = C if rank is None else rank
+            teams = np.argpartition(np.where(fin, key, np.inf), targets - 1,
+                                    axis=1)[:, :targets]
         self.cand = np.hstack([teams, np.full((m, 1), k)])
         r2 = self.rows[:, None]
         self.Cc, self.Ac = self.Cx[r2, self.cand], self.Ax[r2, self.cand]

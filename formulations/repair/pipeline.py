@@ -38,6 +38,8 @@ def repair(
     info: dict | None = None,
     diversify: bool = True,
     rng: np.random.Generator | None = None,
+    targets: int = 16,
+    rank: np.ndarray | None = None,
 ) -> np.ndarray | None:
     """Round an LP solution ``X`` (m x k) to a feasible assignment, or None on failure.
 
@@ -78,6 +80,14 @@ def repair(
         before it runs exactly as without it, so the result is never worse.
     rng : numpy.random.Generator, optional
         The draws of the diversification (default ``default_rng(0)``).
+    targets : int, default 16
+        The candidate teams of each pursuer in the local search.
+    rank : (m, k) array, optional
+        How the local search ranks a pursuer's candidate teams (default the cost). ``lp``
+        passes the LP's reduced costs, which also charge the capacity a pair uses: on
+        generalised assignment problems, where a cheap pair often uses much capacity, the
+        search then meets the pairs of good allocations (measured: the worst gap of
+        ``benchmarks/bench_gap_large.py`` from 1.76 % to well under 1 %).
 
     Returns
     -------
@@ -119,7 +129,7 @@ def repair(
             starts.append(s)
     fin = np.isfinite(problem.cost)
     scale = float(np.abs(problem.cost[fin]).max(initial=0.0)) or 1.0
-    search = LocalSearch(problem, scale)
+    search = LocalSearch(problem, scale, targets=targets, rank=rank)
     if starts:
         start = min(starts, key=lambda s: (not problem.is_feasible(s), problem.objective_of(s)))
         start = np.where(start < 0, k, start)
