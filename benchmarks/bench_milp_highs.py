@@ -103,17 +103,44 @@ def _fmt(x) -> str:
     return "-" if x is None else f"{x:.6g}"
 
 
+HEAD = ("| instance | milp obj | milp bound | milp s | highspy obj | highspy bound | "
+        "highspy s | evader-major obj | evader-major bound | evader-major s | load |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|")
+
+
+def table_row(r: dict) -> str:
+    """One instance's row of the table: objective, bound and wall time of each of the three."""
+    cells = [r["instance"]]
+    for key in ("milp", "highspy", "highspy_evader_major"):
+        cells += [_fmt(r[key]["objective"]), _fmt(r[key]["bound"]), f"{r[key]['wall_s']:.1f}"]
+    return "| " + " | ".join(cells) + f" | {r['load']} |"
+
+
+def table(doc: dict) -> str:
+    """The markdown table of a results file (the one ``benchmarks/README.md`` shows), with
+    the time limit and the machine under it."""
+    m = doc["machine"]
+    limits = sorted({r["time_limit"] for r in doc["rows"]})
+    return "\n".join([HEAD, *(table_row(r) for r in doc["rows"])]) + (
+        f"\n\nSame wall-clock limit for all three ({', '.join(f'{t:g}' for t in limits)} s); "
+        f"\"-\": no incumbent at the limit. Measured on {m['cores']} cores, load average "
+        f"{m['load_average_1_5_15'][0]:.1f} at the start, {m['date']}.")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--time-limit", type=float, default=10.0)
     ap.add_argument("--out", default=str(HERE / "results" / "milp_highs.json"))
+    ap.add_argument("--table", action="store_true",
+                    help="print the table of the results file (--out) and exit")
     args = ap.parse_args(argv)
+    if args.table:
+        print(table(json.loads(Path(args.out).read_text())))
+        return 0
     T = args.time_limit
     allocopt.solve(random_coalition(20, 5, 0), "milp")  # imports outside the clock
     rows = []
-    print("| instance | milp obj | milp bound | milp s | highspy obj | highspy bound | "
-          "highspy s | evader-major obj | evader-major bound | evader-major s | load |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print(HEAD)
     for name, p in instances():
         r = {"instance": name, "shape": list(p.shape), "time_limit": T,
              "load": round(os.getloadavg()[0], 1)}
@@ -121,10 +148,7 @@ def main(argv: list[str] | None = None) -> int:
         r["highspy"] = highspy_direct(p, T, evader_major=False)
         r["highspy_evader_major"] = highspy_direct(p, T, evader_major=True)
         rows.append(r)
-        cells = [name]
-        for key in ("milp", "highspy", "highspy_evader_major"):
-            cells += [_fmt(r[key]["objective"]), _fmt(r[key]["bound"]), f"{r[key]['wall_s']:.1f}"]
-        print("| " + " | ".join(cells) + f" | {r['load']} |", flush=True)
+        print(table_row(r), flush=True)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"benchmark": "bench_milp_highs", "rows": rows,

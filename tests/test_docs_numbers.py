@@ -292,6 +292,23 @@ def test_the_gap_large_figures_follow_the_file():
     assert "not met: mean and worst" in text and "(D 40 x 400)" in text
 
 
+def test_the_benchmarks_readme_milp_table_is_the_files(monkeypatch):
+    """benchmarks/README.md shows milp against highspy direct as the results file has it."""
+    monkeypatch.syspath_prepend(str(RESULTS.parent))  # the script imports its sibling
+    spec = importlib.util.spec_from_file_location(
+        "bench_milp_highs", RESULTS.parent / "bench_milp_highs.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    doc = json.loads((RESULTS / "milp_highs.json").read_text())
+    text = (RESULTS.parent / "README.md").read_text()
+    block = text.split("<!-- milp_highs table: begin -->\n")[1].split(
+        "\n<!-- milp_highs table: end -->")[0]
+    assert block == mod.table(doc), ("benchmarks/README.md's milp table differs from "
+                                     "results/milp_highs.json: re-render it with "
+                                     "python benchmarks/bench_milp_highs.py --table")
+    assert "| GAP D 40x400 |" in block or doc["rows"][0]["instance"] in block
+
+
 def test_the_readme_states_no_time_but_where_it_is_measured():
     times = json.loads((RESULTS / "times.json").read_text())
     assert times["times"]["reproduce_all"]["wall_time_s"] > 0
