@@ -14,7 +14,9 @@ The pages render their tables from these files at build time (``docs/hooks/docs_
 ``tests/test_docs_numbers.py`` checks that no measured table is typed in a page.
 
 Run: ``python benchmarks/docs_results.py [NAME ...] [--large]`` (about a minute; two more
-with ``--large``).
+with ``--large``). ``bench_alloc_gap_large.json`` (``alloc_gap_large``: ``lp`` against a 60 s
+``milp`` on 27 large generated GAP problems, about 25 minutes on 2 workers) runs only when
+named: ``python benchmarks/docs_results.py bench_alloc_gap_large``.
 """
 
 from __future__ import annotations
@@ -40,6 +42,8 @@ RUNS: dict[str, list[str]] = {
     "bench_alloc_orlib": ["bench", "alloc_orlib", "--workers", "2"],
 }
 LARGE = {"bench_alloc_coalition_large": ["bench", "alloc_coalition_large"]}
+#: Run only when named (about 25 minutes on 2 workers): lp against a 60 s milp on large GAP.
+LONG = {"bench_alloc_gap_large": ["bench", "alloc_gap_large", "--workers", "2"]}
 
 
 def strip(doc: dict) -> dict:
@@ -68,12 +72,17 @@ def run(name: str, args: list[str]) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("names", nargs="*", help=f"a subset of {', '.join({**RUNS, **LARGE})}")
+    ap.add_argument("names", nargs="*",
+                    help=f"a subset of {', '.join({**RUNS, **LARGE, **LONG})}")
     ap.add_argument("--large", action="store_true", help="also the (1000, 200) benchmark")
     ns = ap.parse_args(argv)
     todo = {**RUNS, **(LARGE if ns.large else {})}
     if ns.names:
-        todo = {n: {**RUNS, **LARGE}[n] for n in ns.names}
+        known = {**RUNS, **LARGE, **LONG}
+        unknown = [n for n in ns.names if n not in known]
+        if unknown:
+            ap.error(f"unknown name(s) {', '.join(unknown)}; known: {', '.join(known)}")
+        todo = {n: known[n] for n in ns.names}
     RESULTS.mkdir(exist_ok=True)
     for name, args in todo.items():
         print(f"wrote {run(name, args)}")
