@@ -70,6 +70,14 @@ def numbers():
     return mod
 
 
+def prose(monkeypatch):
+    """docs/hooks/docs_prose.py (it imports docs_numbers, as the site build has it)."""
+    monkeypatch.syspath_prepend(str(DOCS / "hooks"))
+    import docs_prose
+
+    return docs_prose
+
+
 def test_the_pattern_finds_a_typed_measured_table():
     page = "| label | time |\n|---|---|\n| lp | 13.74 ms |\n| milp | 5 % |\n"
     assert list(typed_measured_tables(page)) == ["| label | time |"]
@@ -100,7 +108,7 @@ RENDERED = {  # page -> the docs_numbers calls its executed blocks make
                         "stated_time('reproduce_all')"],
     "benchmarks.md": ['alloc_table("alloc_paper")', 'alloc_table("alloc_coalition")',
                       'alloc_table("alloc_coalition_large")', 'alloc_table("alloc_orlib")',
-                      "gap_large_table()", "gap_large_claims()"],
+                      "gap_large_table()", "gap_large_claims()", "alloc_advice()"],
     "experiments.md": ["results_load()"],
     "model.md": ["decay_run()", "decay_table()", "decay_claims()"],
     "simulator.md": ["decay_claims()"],
@@ -110,15 +118,15 @@ RENDERED = {  # page -> the docs_numbers calls its executed blocks make
 
 
 @pytest.mark.parametrize("page", sorted(RENDERED))
-def test_pages_render_their_measured_tables(page):
+def test_pages_render_their_measured_tables(page, monkeypatch):
     text = (DOCS / page).read_text()
     blocks = re.findall(r'```python exec="on"[^\n]*\n(.*?)```', text, re.S)
     calls = "".join(blocks)
     for call in RENDERED[page]:
         assert call in calls, f"{page}: no executed block calls {call}"
-    n = numbers()
+    names = {**vars(numbers()), **vars(prose(monkeypatch))}
     for call in RENDERED[page]:
-        assert eval(f"n.{call}", {"n": n})  # renders from the committed files
+        assert eval(call, names)  # renders from the committed files
 
 
 def test_every_results_file_records_its_machine():
@@ -157,6 +165,74 @@ def test_the_allocation_tables_are_the_files_numbers():
                       f"{s['solved']} | {n.pct(s['gap_mean'])} | {n.pct(s['gap_max'])} | " \
                       f"{n.ms(s['time_sgm_s'])} |"
                 assert row in text, (name, row)
+
+
+def _alloc_docs():
+    return {name: json.loads((RESULTS / f"bench_{name}.json").read_text())
+            for name in ("alloc_paper", "alloc_coalition", "alloc_coalition_large",
+                         "alloc_orlib")}
+
+
+def test_the_allocation_advice_is_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    docs = _alloc_docs()
+    text = p.alloc_advice()
+    paper = p._by_name(next(iter(p._groups(docs["alloc_paper"]).values())))
+    assert f"in {p.ms(paper['milp']['time_sgm_s'])}, " in text
+    assert f"within {p.pct_small(paper['lp']['gap_mean'])} on average, " in text
+    assert f"on only {paper['hungarian']['feasible']} and {paper['ecf_auction']['feasible']} " \
+        f"of the {paper['milp']['instances']} problems" in text
+    large = p._by_name(next(iter(p._groups(docs["alloc_coalition_large"]).values())))
+    assert f"in {p.secs(large['lp']['time_sgm_s'])} it returns" in text
+    assert f"incumbents are {p.pct_small(large['milp']['gap_mean'])} above the best" in text
+    groups = sorted(p._groups(docs["alloc_coalition"]).items(), key=lambda g: p._size(g[0]))
+    last = p._by_name(groups[-1][1])["milp"]
+    assert f"to {p.secs(last['time_sgm_s'])})." in text
+    gap = [s for g, s in docs["alloc_orlib"]["groups"].items()
+           if not g.lower().startswith("assign")]
+    worst = max(s["lp"]["gap_max"] for s in gap)
+    assert f"({p.pct_small(worst)} at worst); " in text.splitlines()[-1]
+    assert len(text.splitlines()) == 6
+
+
+def _set(doc, label, **values):
+    """``doc`` with ``values`` in the summary of ``label`` in every group."""
+    doc = json.loads(json.dumps(doc))
+    for summary in [doc["summary"], *(doc.get("groups") or {}).values()]:
+        if label in summary:
+            summary[label].update(values)
+    return doc
+
+
+def test_the_allocation_advice_follows_the_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    docs = _alloc_docs()
+    t = p._by_name(next(iter(p._groups(docs["alloc_paper"]).values())))["lp"]["time_sgm_s"]
+    slow = {**docs, "alloc_paper": _set(docs["alloc_paper"], "milp", time_sgm_s=10 * t,
+                                        solved=3)}
+    text = p.alloc_advice(slow)
+    assert "size (10 x 5), use `lp`**: `milp` proves 3 of the 50 optima" in text
+    assert "slower than `lp`" in text
+    fast = {**docs, "alloc_paper": _set(docs["alloc_paper"], "milp", time_sgm_s=t / 10)}
+    assert "faster than `lp`" in p.alloc_advice(fast)
+    assert "as fast as `lp`" in p.alloc_advice(
+        {**docs, "alloc_paper": _set(docs["alloc_paper"], "milp", time_sgm_s=t)})
+    # lp slower than milp and infeasible somewhere at the middle sizes: the advice turns
+    mid = _set(docs["alloc_coalition"], "lp", time_sgm_s=100.0, feasible=9)
+    text = p.alloc_advice({**docs, "alloc_coalition": mid})
+    assert ", use `milp`**: `lp` is feasible on 18 of the 20 instances" in text
+    # milp proving optima at (1000, 200): lp no longer the only practical one
+    big = _set(docs["alloc_coalition_large"], "milp_30s", solved=3, gap_mean=0.0)
+    text = p.alloc_advice({**docs, "alloc_coalition_large": big})
+    assert "`lp` against `milp`" in text and "`milp` proves 3 of 3 optima" in text
+    orlib = _set(docs["alloc_orlib"], "milp", solved=0)
+    orlib = _set(orlib, "lp", bounds_invalid=0)
+    text = p.alloc_advice({**docs, "alloc_orlib": orlib})
+    assert "`milp` reaches 0 of the 21 known optima" in text
+    assert "every reported bound is on the right side" in text
+    orlib = _set(orlib, "lp", bounds_invalid=1)
+    assert "reported bounds are on the wrong side" in p.alloc_advice({**docs,
+                                                                      "alloc_orlib": orlib})
 
 
 def test_the_decay_table_is_the_files_numbers():
