@@ -105,7 +105,8 @@ RENDERED = {  # page -> the docs_numbers calls its executed blocks make
     "reproduction.md": ["table2_table()", "paper_percentages()", "section52_table()",
                         "table3_table()", "table3_percentages()", "table3_paired()",
                         "robustness_table()", "robustness_claims()", "robustness_run()",
-                        "stated_time('reproduce_all')"],
+                        "stated_time('reproduce_all')", "section52_reading()",
+                        "table3_reading()", "robustness_reading()"],
     "benchmarks.md": ['alloc_table("alloc_paper")', 'alloc_table("alloc_coalition")',
                       'alloc_table("alloc_coalition_large")', 'alloc_table("alloc_orlib")',
                       "gap_large_table()", "gap_large_claims()", "alloc_advice()"],
@@ -233,6 +234,129 @@ def test_the_allocation_advice_follows_the_numbers(monkeypatch):
     orlib = _set(orlib, "lp", bounds_invalid=1)
     assert "reported bounds are on the wrong side" in p.alloc_advice({**docs,
                                                                       "alloc_orlib": orlib})
+
+
+def _doc(name):
+    return json.loads((RESULTS / f"{name}.json").read_text())
+
+
+def _edit(doc, path, value):
+    """A copy of ``doc`` with the item at ``path`` (a tuple of keys) set to ``value``."""
+    doc = json.loads(json.dumps(doc))
+    x = doc
+    for key in path[:-1]:
+        x = x[key]
+    x[path[-1]] = value
+    return doc
+
+
+def test_the_section52_reading_is_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d, noise = _doc("reproduce_emotional_vs_rational"), _doc("emotional_noise")
+    text = p.section52_reading()
+    pair = next(q for q in d["paired"] if (q["a"], q["b"]) == ("emotional", "rational"))
+    assert f"({p.signed(pair['mean_diff'])} s {p.interval(pair['ci95'])}, p = " \
+        f"{p.pval(pair['p_value'])})" in text
+    for level in noise["levels"]:
+        q = level["paired"]
+        assert f"noise {level['position_noise']:g} gives emotional - rational = " \
+            f"{p.signed(q['mean_diff'])} s {p.interval(q['ci95'])}, p = {p.pval(q['p_value'])}" \
+            in text
+    assert f"`{noise['command']}`" in text
+    trials = min(level["trials"] for level in noise["levels"])
+    assert ("smoke run" in text) == (trials < 100)
+
+
+def test_the_section52_reading_follows_the_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d, noise = _doc("reproduce_emotional_vs_rational"), _doc("emotional_noise")
+    i = next(i for i, q in enumerate(d["paired"]) if (q["a"], q["b"]) ==
+             ("emotional", "rational"))
+    slower = _edit(d, ("single_scenario", "emotional", "total_time"),
+                   d["single_scenario"]["rational"]["total_time"] + 0.3)
+    text = p.section52_reading(slower, noise)
+    assert "the emotional team is slower, by 3 time steps (0.3 s), against" in text
+    tie = _edit(d, ("paired", i, "p_value"), 0.5)
+    assert "the two teams do not differ significantly" in p.section52_reading(tie, noise)
+    emo = _edit(_edit(d, ("paired", i, "mean_diff"), -2.0), ("paired", i, "p_value"), 0.001)
+    assert "the paper's 5.2 claim survives" in p.section52_reading(emo, noise)
+    lv = _edit(noise, ("levels", 0, "paired"), {"mean_diff": -1.0, "ci95": [-2, -0.5],
+                                                "p_value": 0.01})
+    assert "(the emotional team faster)" in p.section52_reading(d, lv)
+
+
+def test_the_table3_reading_is_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("reproduce_table3")
+    text = p.table3_reading()
+    dec = d["decomposition"]
+    assert f"(paired p = {p.pval(dec['TA_P vs TA_ECF (TA_P - TA_ECF)']['p_value'])})" in text
+    assert f"({d['derived'][0]['value_pct']:.1f} % instead of " \
+        f"{d['paper']['claimed']['mean_improvement_pct']:g} %)" in text
+    assert f"faster than TA_P by {dec['emotion (TA_P - rational)']['mean_diff']:.1f} s" in text
+    tie = dec["TA_ECF vs rational without fill_spare (TA_ECF - rational_no_fill)"]
+    assert f"rational_no_fill: {p.signed(tie['mean_diff'])} s " in text
+
+
+def test_the_table3_reading_follows_the_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("reproduce_table3")
+    key = "TA_ECF vs rational without fill_spare (TA_ECF - rational_no_fill)"
+    beats = _edit(_edit(d, ("decomposition", key, "mean_diff"), 5.0),
+                  ("decomposition", key, "p_value"), 0.001)
+    assert "allocation beats TA_ECF" in p.table3_reading(beats)
+    emo = _edit(_edit(d, ("decomposition", "emotion (TA_P - rational)", "mean_diff"), -3.0),
+                ("decomposition", "emotion (TA_P - rational)", "p_value"), 0.001)
+    assert "emotion helps: TA_P is faster than the rational robot" in p.table3_reading(emo)
+    same = _edit(d, ("derived", 0, "value_pct"), 5.7)
+    assert "the margins are about the same (5.7 % instead of" in p.table3_reading(same)
+    var = _edit(d, ("summary", "TA_P", "variance"), 10 ** 6)
+    assert "TA_P does not beat TA_ECF in variance" in p.table3_reading(var)
+    slow = _edit(d, ("summary", "TA_ECF", "mean"), 10 ** 4)
+    assert "(the slowest: `TA_ECF`)" in p.table3_reading(slow)
+
+
+def test_the_robustness_reading_is_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("robustness")
+    text = p.robustness_reading()
+    high = d["factors"]["threshold"]["settings"][-1]
+    if high["summary"]["TA_ECF"]["censored"]:
+        assert f"{high['summary']['TA_ECF']['censored']} of {d['trials']} TA_ECF runs never" \
+            in text
+    default = next(s for s in d["factors"]["threshold"]["settings"]
+                   if s["setting"] == p.DEFAULT_THRESHOLD)
+    t = default["claims"]["the TA_P-TA_ECF gap comes from fill_spare"]["rational_no_fill - TA_ECF"]
+    assert f"TA_ECF ({p.signed(t['mean_diff'], 1)} s" in text
+    assert f"p = {p.pval(t['p_value'])})." in text
+    for failed in d["claims"]["the TA_P-TA_ECF gap comes from fill_spare"]["failed_at"]:
+        assert f"`{failed.split(': ', 1)[1]}`" in text
+
+
+def test_the_robustness_reading_follows_the_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("robustness")
+    c = d["claims"]["emotional faster than rational"]
+    some = _edit(d, ("claims", "emotional faster than rational"),
+                 {**c, "held": 2, "held_everywhere": False})
+    assert "faster than the rational one at 2 of the 21 settings**" in p.robustness_reading(some)
+    w = d["factors"]["w_emotion"]["settings"]
+    i = next(i for i, s in enumerate(w) if s["setting"] == "w_emotion=0")
+    path = ("factors", "w_emotion", "settings", i, "claims", "emotional faster than rational",
+            "mean_diff")
+    assert "should be exactly 0" in p.robustness_reading(_edit(d, path, 0.4))
+    t = next(i for i, s in enumerate(d["factors"]["threshold"]["settings"])
+             if s["setting"] == p.DEFAULT_THRESHOLD)
+    path = ("factors", "threshold", "settings", t, "claims",
+            "the TA_P-TA_ECF gap comes from fill_spare", "rational_no_fill - TA_ECF")
+    r = _edit(d, path, {"mean_diff": -9.0, "ci95": [-12.0, -6.0], "p_value": 0.001})
+    assert "without `fill_spare` beats TA_ECF (-9.0 s [-12.0, -6.0], p = 1e-03)" in \
+        p.robustness_reading(r)
+    c4 = d["claims"]["the TA_P-TA_ECF gap comes from fill_spare"]
+    every = _edit(d, ("claims", "the TA_P-TA_ECF gap comes from fill_spare"),
+                  {**c4, "held": 21, "held_everywhere": True, "failed_at": []})
+    assert "**The fill_spare explanation holds at every setting**" in \
+        p.robustness_reading(every)
 
 
 def test_the_decay_table_is_the_files_numbers():

@@ -20,7 +20,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from docs_numbers import load, ms, pct_small, secs
+from docs_numbers import interval, load, machine, ms, pct_small, pval, secs, signed, smoke
 
 # --------------------------------------------------------------------------- benchmarks.md
 #: the label of a formulation in the benchmark files -> the formulation (the YAML files)
@@ -204,3 +204,225 @@ def alloc_advice(docs: dict[str, dict[str, Any]] | None = None) -> str:
                       _advice_coalition(docs["alloc_coalition"]),
                       _advice_large(docs["alloc_coalition_large"]), _advice_flow(docs),
                       _advice_fast(docs), _advice_orlib(docs["alloc_orlib"])])
+
+
+# --------------------------------------------------------------------------- reproduction.md
+ALPHA = 0.05  # the level of every verdict of docs/reproduction.md
+NOISE_TRIALS = 100  # the trials per noise level benchmarks/emotional_noise.py runs
+DT = 0.1  # the simulator's default time step (allocopt.schema), the step of these runs
+
+
+def _test(p: dict[str, Any], digits: int = 2) -> str:
+    """``-0.35 s [-0.99, 0.29], p = 0.12``."""
+    ci = f" {interval(p['ci95'], digits)}" if p.get("ci95") else ""
+    return f"{signed(p['mean_diff'], digits)} s{ci}, p = {pval(p['p_value'])}"
+
+
+def _differs(p: dict[str, Any]) -> bool:
+    return p["p_value"] is not None and p["p_value"] < ALPHA and p["mean_diff"] != 0
+
+
+def _noise_level(level: dict[str, Any]) -> str:
+    p = level["paired"]
+    what = "no significant difference" if not _differs(p) else \
+        "the rational team faster" if p["mean_diff"] > 0 else "the emotional team faster"
+    return (f"noise {level['position_noise']:g} gives emotional - rational = {_test(p)} "
+            f"({what})")
+
+
+def section52_reading(d: dict[str, Any] | None = None,
+                      noise: dict[str, Any] | None = None) -> str:
+    """What the section 5.2 table of docs/reproduction.md says, and how it depends on the
+    noise level (``reproduce_emotional_vs_rational.json``, ``emotional_noise.json``)."""
+    d = d or load("reproduce_emotional_vs_rational")
+    noise = noise or load("emotional_noise")
+    one = d["single_scenario"]
+    e, r = one["emotional"]["total_time"], one["rational"]["total_time"]
+    steps = round(abs(e - r) / DT)
+    by = f"by {steps} time step{'s' if steps != 1 else ''} ({abs(e - r):.1f} s)"
+    first = (f"On the unperturbed scenario the emotional team is faster, as the paper says, but "
+             f"{by}" if e < r else
+             f"On the unperturbed scenario the emotional team is slower, {by}, against the "
+             "paper's claim" if e > r else
+             "On the unperturbed scenario the two teams take the same time")
+    p = next(q for q in d["paired"] if (q["a"], q["b"]) == ("emotional", "rational"))
+    s = d["summary"]
+    ratio = s["emotional"]["variance"] / s["rational"]["variance"]
+    noise_sd = d.get("position_noise", 1.0)
+    variable = ("far less variable" if ratio >= 2 else "less variable" if ratio >= 1.1 else
+                "about as variable" if ratio > 1 / 1.1 else "more variable")
+    if _differs(p) and p["mean_diff"] > 0:
+        second = (f"With the start positions moved by noise of standard deviation "
+                  f"{noise_sd:g} the rational team is faster on average ({_test(p)}) and "
+                  f"{variable} (variance ratio {ratio:.1f}): **the paper's 5.2 claim does "
+                  "not survive a small perturbation of our scenario.**")
+    elif _differs(p):
+        second = (f"With the start positions moved by noise of standard deviation "
+                  f"{noise_sd:g} the emotional team stays faster on average ({_test(p)}): "
+                  "**the paper's 5.2 claim survives a small perturbation of our scenario.**")
+    else:
+        second = (f"With the start positions moved by noise of standard deviation "
+                  f"{noise_sd:g} the two teams do not differ significantly ({_test(p)}).")
+    levels = noise["levels"]
+    n = sorted({lv["trials"] for lv in levels})
+    quick = "" if min(n) >= NOISE_TRIALS else smoke(
+        f"{min(n)} trials per level", "python benchmarks/emotional_noise.py")
+    third = (f"The conclusion depends on the noise level: with {' / '.join(map(str, n))} "
+             f"trials, " + " and ".join(_noise_level(lv) for lv in levels) +
+             f" (`{noise['command']}`: the same experiment with `position_noise` and `trials` "
+             f"changed; {machine(noise['machine'])}){quick}.")
+    return f"{first}. {second} {third}"
+
+
+def _more(ratio: float) -> str:
+    return ("much larger" if ratio >= 2 else "larger" if ratio >= 1.1 else
+            "about the same" if ratio > 1 / 1.1 else "smaller")
+
+
+def table3_reading(d: dict[str, Any] | None = None) -> str:
+    """What Table 3 and its decomposition say (docs/reproduction.md), from
+    ``reproduce_table3.json``: agreement with the paper, and where the advantage comes from."""
+    d = d or load("reproduce_table3")
+    s, paper, dec = d["summary"], d["paper"], d["decomposition"]
+    tap, ecf = s["TA_P"], s["TA_ECF"]
+    vs = dec["TA_P vs TA_ECF (TA_P - TA_ECF)"]
+    agree, disagree = [], []
+    mean = f"in mean (paired p = {pval(vs['p_value'])})"
+    (agree if _differs(vs) and vs["mean_diff"] < 0 else disagree).append(mean)
+    var = f"in variance ({tap['variance']:.0f} against {ecf['variance']:.0f})"
+    (agree if tap["variance"] < ecf["variance"] else disagree).append(var)
+    ours = [tap["mean"], ecf["mean"]]
+    theirs = [paper["TA_P"]["mean"], paper["TA_ECF"]["mean"]]
+    longer = ("longer" if all(a > b for a, b in zip(ours, theirs, strict=True)) else
+              "shorter" if all(a < b for a, b in zip(ours, theirs, strict=True)) else
+              "different")
+    margin = d["derived"][0]["value_pct"]
+    claimed = paper["claimed"]["mean_improvement_pct"]
+    text = []
+    if agree:
+        text.append("What agrees with the paper: TA_P beats TA_ECF " + " and ".join(agree) + ".")
+    text.append(
+        "What does not: " + "".join(f"TA_P does not beat TA_ECF {x}; " for x in disagree)
+        + f"our absolute times are {longer} (our kinematics, speeds and distributions are our "
+        "own reconstruction; the paper gives none of them), and the margins are "
+        f"{_more(margin / claimed)} ({margin:.1f} % instead of {claimed:g} %).")
+    emo = dec["emotion (TA_P - rational)"]
+    emo2 = dec["emotion without fill_spare (TA_P_no_fill - rational_no_fill)"]
+    if _differs(emo) and emo["mean_diff"] > 0:
+        r = emo2["mean_diff"] / emo["mean_diff"]
+        more = "far more so" if r >= 2 else "more so" if r > 1 else "less so"
+        text.append(f"And the decomposition says **the advantage is not emotion's**: the "
+                    f"rational robot (`w_emotion: 0`) is faster than TA_P by "
+                    f"{emo['mean_diff']:.1f} s (p = {pval(emo['p_value'])}), and {more} "
+                    f"without `fill_spare` ({emo2['mean_diff']:.1f} s);")
+    elif _differs(emo):
+        text.append(f"And the decomposition says emotion helps: TA_P is faster than the "
+                    f"rational robot (`w_emotion: 0`) by {-emo['mean_diff']:.1f} s (p = "
+                    f"{pval(emo['p_value'])});")
+    else:
+        text.append(f"And the decomposition finds no significant effect of emotion (TA_P - "
+                    f"rational: {_test(emo, 1)});")
+    fill = [dec["fill_spare for TA_P (TA_P - TA_P_no_fill)"],
+            dec["fill_spare for rational (rational - rational_no_fill)"]]
+    tie = dec["TA_ECF vs rational without fill_spare (TA_ECF - rational_no_fill)"]
+    if all(_differs(f) and f["mean_diff"] < 0 for f in fill):
+        text.append("what beats TA_ECF is `fill_spare` (every spare pursuer joins a chase).")
+    else:
+        text.append("`fill_spare` (every spare pursuer joins a chase) does not shorten both "
+                    "pursuits significantly.")
+    word = "ties" if not _differs(tie) else \
+        "is beaten by" if tie["mean_diff"] < 0 else "beats"
+    slowest = max(s, key=lambda k: s[k]["mean"])
+    last = "is the slowest of all" if slowest == "TA_P_no_fill" else \
+        f"takes {s['TA_P_no_fill']['mean']:.1f} s on average (the slowest: `{slowest}`)"
+    text.append(f"Without it the rational Hungarian allocation {word} TA_ECF (TA_ECF - "
+                f"rational_no_fill: {_test(tie)}), and TA_P without it {last}.")
+    return " ".join(text)
+
+
+DEFAULT_THRESHOLD = "threshold=0.3"  # TA_ECF's threshold in table3.yaml: the default setting
+
+
+def _trend(values: list[float]) -> str:
+    """``grow``, ``shrink`` or ``change``: how a sequence moves."""
+    steps = [b - a for a, b in zip(values, values[1:], strict=False)]
+    return "grow" if all(x > 0 for x in steps) else \
+        "shrink" if all(x < 0 for x in steps) else "change"
+
+
+def _where(claim: dict[str, Any]) -> str:
+    if claim["held_everywhere"]:
+        return "at every setting"
+    return "at no setting" if claim["held"] == 0 else \
+        f"at {claim['held']} of the {claim['settings']} settings"
+
+
+def robustness_reading(d: dict[str, Any] | None = None) -> str:
+    """The reading of the robustness study (docs/reproduction.md), from ``robustness.json``."""
+    d = d or load("robustness")
+    f, claims, n = d["factors"], d["claims"], d["trials"]
+    c1, c2 = claims["TA_P faster than TA_ECF"], claims["TA_P less variable than TA_ECF"]
+    c3 = claims["emotional faster than rational"]
+    c4 = claims["the TA_P-TA_ECF gap comes from fill_spare"]
+
+    def diffs(factor: str, claim: str) -> list[float]:
+        return [abs(s["claims"][claim]["mean_diff"] or 0) for s in f[factor]["settings"]]
+
+    both = _where(c1) if _where(c1) == _where(c2) else f"{_where(c1)} (faster) and " \
+        f"{_where(c2)} (less variable)"
+    team = _trend(diffs("team_size", "TA_P faster than TA_ECF"))
+    thr = _trend(diffs("threshold", "TA_P faster than TA_ECF"))
+    high = f["threshold"]["settings"][-1]
+    cens = high["summary"]["TA_ECF"]["censored"]
+    cens = "" if not cens else (f" (at {high['setting'].split('=')[-1]}, {cens} of {n} TA_ECF "
+                                "runs never capture every evader)")
+    out = [f"So: **TA_P is faster and less variable than our TA_ECF {both}**, by margins "
+           f"that {team} with larger teams and {thr} with TA_ECF's threshold{cens}."]
+    if c3["held"] == 0:
+        emo = "**The emotional team is never faster than the rational one**"
+    else:
+        emo = f"**The emotional team is faster than the rational one {_where(c3)}**"
+    seen = [(name, s) for name, x in f.items() for s in x["settings"]]
+    rational = [(name, s) for name, s in seen
+                if _differs(c := s["claims"]["emotional faster than rational"])
+                and c["mean_diff"] > 0]
+    others = [s["setting"] for name, s in seen if (name, s) not in rational]
+    zero = next((s for s in f.get("w_emotion", {}).get("settings", [])
+                 if s["setting"] == "w_emotion=0"), None)
+    if not others:
+        beats = "the rational robot (`w_emotion: 0`) beats TA_P at every setting"
+    else:
+        beats = ("the rational robot (`w_emotion: 0`) beats TA_P everywhere except at "
+                 + ", ".join(f"`{x}`" for x in dict.fromkeys(others)))
+    if zero is not None:
+        z = zero["claims"]["emotional faster than rational"]["mean_diff"]
+        beats += (", where the two are the same robot (a difference of exactly 0, which checks "
+                  "the common random numbers)" if z == 0 else
+                  f"; at `w_emotion=0`, where the two are the same robot, the difference is "
+                  f"{z:+.1f} s where it should be exactly 0")
+    grows = _trend(diffs("w_emotion", "emotional faster than rational"))
+    out.append(f"{emo}: {beats}, and the gap {grows}s with `w_emotion`.")
+    failed = [x.split(": ", 1)[-1] for x in c4["failed_at"]]
+    if not failed:
+        fill = "**The fill_spare explanation holds at every setting**"
+    else:
+        fill = (f"**The fill_spare explanation holds {_where(c4)}**; it fails at "
+                + ", ".join(f"`{x}`" for x in failed))
+        detail = []
+        for _, s in seen:
+            if s["setting"] in failed:
+                r = s["claims"]["the TA_P-TA_ECF gap comes from fill_spare"]
+                r = r["rational_no_fill - TA_ECF"]
+                detail.append(f"{s['summary']['TA_ECF']['censored']} of {n} TA_ECF runs "
+                              f"censored, rational_no_fill - TA_ECF {signed(r['mean_diff'], 1)} s")
+        fill += " (" + "; ".join(detail) + ")"
+    default = next((s for s in f["threshold"]["settings"] if s["setting"] == DEFAULT_THRESHOLD),
+                   None)
+    if default is not None:
+        t = default["claims"]["the TA_P-TA_ECF gap comes from fill_spare"][
+            "rational_no_fill - TA_ECF"]
+        word = "ties" if not _differs(t) else "beats" if t["mean_diff"] < 0 else "loses to"
+        fill += (f"; at the default threshold the rational robot without `fill_spare` {word} "
+                 f"TA_ECF ({_test(t, 1)})")
+    out.append(fill + ".")
+    return " ".join(out)
