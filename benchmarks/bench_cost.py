@@ -5,16 +5,23 @@ Times ``allocopt.cost_matrices`` on a random 1000 x 1000 scenario and scipy's
 ratio. Target: the cost model takes at most 0.6 of the Hungarian solve time, so it is never
 the bottleneck of a re-allocation.
 
-Run: ``python benchmarks/bench_cost.py [--size 1000] [--repeats 5] [--seed 0]``
+With ``--out FILE`` (``benchmarks/results/bench_cost.json`` for the docs: docs/model.md
+renders its sentence from it) the figures are also written as JSON, with the machine.
+
+Run: ``python benchmarks/bench_cost.py [--size 1000] [--repeats 5] [--seed 0] [--out FILE]``
+(seconds)
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
+from measure_times import machine  # the sibling script
 from scipy.optimize import linear_sum_assignment
 
 import allocopt
@@ -36,7 +43,9 @@ def main(argv=None) -> int:
     ap.add_argument("--size", type=int, default=1000)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, help="also write the figures to this JSON file")
     args = ap.parse_args(argv)
+    start = machine()
     s = allocopt.random_scenario(args.size, args.size, rng=args.seed, require_capacity=False)
     cost = allocopt.cost_matrices(s).cost
     t_cost, med_cost = best_of(lambda: allocopt.cost_matrices(s), args.repeats)
@@ -48,6 +57,18 @@ def main(argv=None) -> int:
     print(f"  ratio cost / hungarian {ratio:9.3f}   target <= {TARGET}   "
           f"{'MET' if ratio <= TARGET else 'NOT MET'}")
     assert np.isfinite(cost).all()
+    if args.out:
+        doc = {"command": "python benchmarks/bench_cost.py"
+               + "".join(f" --{k} {v}" for k, v in (("size", args.size),
+                                                     ("repeats", args.repeats),
+                                                     ("seed", args.seed))
+                         if v != ap.get_default(k)),
+               "size": args.size, "repeats": args.repeats, "seed": args.seed,
+               "cost_best_s": t_cost, "cost_median_s": med_cost, "lsa_best_s": t_lsa,
+               "lsa_median_s": med_lsa, "ratio": ratio, "target": TARGET,
+               "met": bool(ratio <= TARGET), "machine": start}
+        args.out.write_text(json.dumps(doc, indent=1) + "\n")
+        print(f"wrote {args.out}")
     return 0
 
 

@@ -25,9 +25,16 @@ with ``simulate`` (today's runner) and by labels with ``simulate_batch``; CPU se
 ``--runner`` also times ``run_experiment(workers=1)`` itself, so that the runner can be
 measured the same way once it batches.
 
+``--chunks N [N ...]`` also times ``simulate_batch`` alone at those chunk sizes on
+``--chunk-trials`` trials (the cost of small chunks). ``--out FILE`` writes the JSON document
+with the machine it ran on and the mode (``quick``): ``benchmarks/results/bench_sim.json``,
+from which docs/simulator.md renders its figures.
+
 Usage::
 
-    python benchmarks/bench_sim.py [--quick] [--trials N] [--json] [--runner]
+    python benchmarks/bench_sim.py [--quick] [--trials N] [--json] [--runner] [--out FILE]
+    python benchmarks/bench_sim.py --runner --chunks 10 25 50 100 200 \
+        --out benchmarks/results/bench_sim.json       # the docs' run (about 4 CPU-minutes)
 """
 
 from __future__ import annotations
@@ -48,6 +55,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from measure_times import machine  # the sibling script
 
 import allocopt
 from allocopt.experiment import load_experiment
@@ -397,6 +405,21 @@ def experiment_rows(trials: int, repeats: int, chunk: int, runner: bool) -> dict
     return doc
 
 
+def chunk_rows(trials: int, chunks: list[int]) -> list[dict]:
+    """CPU time per run of ``simulate_batch`` alone at each chunk size (one pass each)."""
+    _, spec, built = table3_trials(trials)
+    n_runs = trials * len(spec["formulations"])
+    rows = []
+    for chunk in chunks:
+        t0 = time.process_time()
+        run_batched(spec, built, chunk)
+        cpu = time.process_time() - t0
+        rows.append({"chunk": chunk, "trials": trials, "ms_per_run": 1e3 * cpu / n_runs})
+        print(f"  simulate_batch, {trials} trials in chunks of {chunk}: "
+              f"{rows[-1]['ms_per_run']:.1f} ms/run", file=sys.stderr, flush=True)
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="shorter timings, 20 trials")
@@ -406,7 +429,13 @@ def main(argv=None) -> int:
     ap.add_argument("--no-steps", action="store_true", help="skip the step timings")
     ap.add_argument("--no-experiment", action="store_true", help="skip the experiment")
     ap.add_argument("--json", action="store_true", help="print one JSON document")
+    ap.add_argument("--chunks", type=int, nargs="*", default=[],
+                    help="also time simulate_batch alone at these chunk sizes")
+    ap.add_argument("--chunk-trials", type=int, default=None,
+                    help="Table 3 trials of --chunks (default 200, --quick 20)")
+    ap.add_argument("--out", type=Path, help="write the JSON document, with the machine, here")
     args = ap.parse_args(argv)
+    start = machine()
     rounds, seconds = (5, 0.02) if args.quick else (15, 0.05)
     trials = args.trials or (20 if args.quick else 100)
     repeats = 1 if args.quick else 2
@@ -431,8 +460,20 @@ def main(argv=None) -> int:
               file=sys.stderr, flush=True)
     if not args.no_experiment:
         doc["table3"] = experiment_rows(trials, repeats, args.chunk, args.runner)
+    if args.chunks:
+        doc["chunks"] = chunk_rows(args.chunk_trials or (20 if args.quick else 200),
+                                   args.chunks)
     if args.json:
         print(json.dumps(doc, indent=2))
+    if args.out:
+        argv_ = sys.argv[1:] if argv is None else list(argv)
+        i = argv_.index("--out") if "--out" in argv_ else None
+        shown = argv_ if i is None else argv_[:i] + argv_[i + 2:]
+        out = {"command": " ".join(["python benchmarks/bench_sim.py", *shown]),
+               "quick": bool(args.quick), "rounds": rounds, "seconds_per_sample": seconds,
+               **doc, "arch": doc["machine"], "machine": start}
+        args.out.write_text(json.dumps(out, indent=1) + "\n")
+        print(f"wrote {args.out}", file=sys.stderr)
     return 0
 
 

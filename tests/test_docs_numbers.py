@@ -111,7 +111,7 @@ RENDERED = {  # page -> the docs_numbers calls its executed blocks make
                       'alloc_table("alloc_coalition_large")', 'alloc_table("alloc_orlib")',
                       "gap_large_table()", "gap_large_claims()", "alloc_advice()"],
     "experiments.md": ["results_load()"],
-    "model.md": ["decay_run()", "decay_table()", "decay_claims()"],
+    "model.md": ["decay_run()", "decay_table()", "decay_claims()", "cost_speed()"],
     "simulator.md": ["decay_claims()"],
     "formulations.md": ["large_scale_table()", "lp_run()", "lp_table()", "hungarian_speed()",
                         "large_team()", "decentralised_speed()", "decentralised_table()"],
@@ -357,6 +357,17 @@ def test_the_robustness_reading_follows_the_numbers(monkeypatch):
                   {**c4, "held": 21, "held_everywhere": True, "failed_at": []})
     assert "**The fill_spare explanation holds at every setting**" in \
         p.robustness_reading(every)
+
+
+def test_the_cost_sentence_is_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("bench_cost")
+    text = p.cost_speed()
+    assert f"took {1e3 * d['cost_best_s']:.0f} ms against {1e3 * d['lsa_best_s']:.0f} ms" in text
+    assert f"ratio {d['ratio']:.2f}, target at most {d['target']:g}: " in text
+    assert ("**not met**" in text) == (d["ratio"] > d["target"])
+    assert "**not met**" in p.cost_speed({**d, "ratio": 0.9})
+    assert ": met)" in p.cost_speed({**d, "ratio": 0.5})
 
 
 def test_the_decay_table_is_the_files_numbers():

@@ -426,3 +426,15 @@ def robustness_reading(d: dict[str, Any] | None = None) -> str:
                  f"TA_ECF ({_test(t, 1)})")
     out.append(fill + ".")
     return " ".join(out)
+
+
+# --------------------------------------------------------------------------- model.md
+def cost_speed(d: dict[str, Any] | None = None) -> str:
+    """The cost model against the Hungarian solve it feeds (``bench_cost.json``)."""
+    d = d or load("bench_cost")
+    met = "met" if d["ratio"] <= d["target"] else "**not met**"
+    return (f"Measured with `{d['command']}` ({machine(d['machine'])}): `cost_matrices` on a "
+            f"random {d['size']} x {d['size']} scenario took {1e3 * d['cost_best_s']:.0f} ms "
+            f"against {1e3 * d['lsa_best_s']:.0f} ms for scipy's `linear_sum_assignment` on "
+            f"the resulting matrix (best of {d['repeats']}; ratio {d['ratio']:.2f}, target at "
+            f"most {d['target']:g}: {met}).")
