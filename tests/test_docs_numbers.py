@@ -112,7 +112,7 @@ RENDERED = {  # page -> the docs_numbers calls its executed blocks make
                       "gap_large_table()", "gap_large_claims()", "alloc_advice()"],
     "experiments.md": ["results_load()"],
     "model.md": ["decay_run()", "decay_table()", "decay_claims()", "cost_speed()"],
-    "simulator.md": ["decay_claims()"],
+    "simulator.md": ["decay_claims()", "sim_steps_table()", "sim_speed()", "sim_targets()"],
     "formulations.md": ["large_scale_table()", "lp_run()", "lp_table()", "hungarian_speed()",
                         "large_team()", "decentralised_speed()", "decentralised_table()"],
 }
@@ -368,6 +368,55 @@ def test_the_cost_sentence_is_the_files_numbers(monkeypatch):
     assert ("**not met**" in text) == (d["ratio"] > d["target"])
     assert "**not met**" in p.cost_speed({**d, "ratio": 0.9})
     assert ": met)" in p.cost_speed({**d, "ratio": 0.5})
+
+
+def test_the_simulator_figures_are_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("bench_sim")
+    table = p.sim_steps_table()
+    lines = table.split("\n\n", 1)[1].splitlines()[2:]
+    assert len(lines) == len(d["steps"])
+    for line, r in zip(lines, d["steps"], strict=True):
+        assert line.startswith(f"| ({r['pursuers']}, {r['evaders']}) | {r['repulsion']} | "
+                               f"{p._si(r['one_trial_steps_per_s'])} | ")
+        if "batched_time_vs_c" in r:
+            assert f"| {r['batched_time_vs_c']:.2f} |" in line
+    speed = p.sim_speed()
+    x = d["table3"]
+    assert f"`simulate` **{x['simulate']['ms_per_run']:.1f} ms**" in speed
+    assert f"**{x['simulate_batch']['ms_per_run']:.2f} ms**" in speed
+    assert f"**{x['batch_speedup']:.1f}x**" in speed
+    assert f"takes {d['pursuit_1000x500_1000_steps_cpu_s']:.2f} CPU-s" in speed
+    for r in d.get("chunks", []):
+        assert f"{r['ms_per_run']:.1f} ms per run in chunks of {r['chunk']}" in speed
+    targets = p.sim_targets()
+    assert f"({x['batch_speedup']:.1f}x in chunks of {min(x['chunk'], x['trials'])})" in targets
+    assert ("smoke run" in speed) == ("smoke run" in table) == bool(d["quick"])
+    full = {**d, "quick": False}
+    assert "smoke run" not in p.sim_speed(full) + p.sim_steps_table(full) + p.sim_targets(full)
+
+
+def test_the_simulator_targets_follow_the_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("bench_sim")
+    rows = [{**r, "batched_time_vs_c": 1.0, "one_trial_time_vs_c": 1.0} for r in d["steps"]]
+    text = p.sim_targets({**d, "steps": rows, "table3": {**d["table3"], "batch_speedup": 6.0}})
+    assert "on one worker: met** (6.0x" in text
+    assert "C step's time**: met everywhere" in text
+    assert "(1000, 500)**: met everywhere" in text
+    rows[0] = {**rows[0], "batched_time_vs_c": 3.0}
+    rows[-1] = {**rows[-1], "one_trial_time_vs_c": 4.0}
+    text = p.sim_targets({**d, "steps": rows, "table3": {**d["table3"], "batch_speedup": 2.0}})
+    assert "on one worker: not met** (2.0x" in text
+    first = rows[0]
+    assert f"**not met** at ({first['pursuers']}, {first['evaders']}) with " in text
+    assert "(4.00x)" in text and "**not met** with " in text
+    check = [{**r, "c_check": {**r["c_check"], "identical_positions": False,
+                               "max_abs_position_diff": 1e-9}} for r in d["steps"]]
+    assert f"**differ** in {len(check)} of {len(check)}" in p.sim_speed({**d, "steps": check})
+    assert "not measured (no C compiler)" in p.sim_targets(
+        {**d, "steps": [{k: v for k, v in r.items() if "c" not in k.split("_")}
+                        for r in d["steps"]]})
 
 
 def test_the_decay_table_is_the_files_numbers():

@@ -20,7 +20,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from docs_numbers import interval, load, machine, ms, pct_small, pval, secs, signed, smoke
+from docs_numbers import interval, load, machine, md_table, ms, pct_small, pval, secs, signed, smoke
 
 # --------------------------------------------------------------------------- benchmarks.md
 #: the label of a formulation in the benchmark files -> the formulation (the YAML files)
@@ -438,3 +438,132 @@ def cost_speed(d: dict[str, Any] | None = None) -> str:
             f"against {1e3 * d['lsa_best_s']:.0f} ms for scipy's `linear_sum_assignment` on "
             f"the resulting matrix (best of {d['repeats']}; ratio {d['ratio']:.2f}, target at "
             f"most {d['target']:g}: {met}).")
+
+
+# --------------------------------------------------------------------------- simulator.md
+SIM_FULL = ("python benchmarks/bench_sim.py --runner --chunks 10 25 50 100 200 "
+            "--out benchmarks/results/bench_sim.json")
+#: the targets of benchmarks/bench_sim.py (issue 13)
+SIM_TARGETS = {"batch_vs_c": 1.5, "one_vs_c_large": 1.5, "experiment_speedup": 5.0,
+               "pursuit_cpu_s": 10.0}
+
+
+def _si(v: float | None) -> str:
+    """``18.9k``, ``2.84M``, ``65``: three significant digits."""
+    if v is None:
+        return "-"
+    for unit, scale in (("M", 1e6), ("k", 1e3)):
+        if v >= scale:
+            return f"{v / scale:.3g}{unit}"
+    return f"{v:.3g}"
+
+
+def _sim_smoke(d: dict[str, Any]) -> str:
+    return "" if not d.get("quick") else smoke(
+        f"`--quick`: shorter timings, {d['table3']['trials']} Table 3 trials, too few for the "
+        "batching target", SIM_FULL)
+
+
+def sim_steps_table(d: dict[str, Any] | None = None) -> str:
+    """The step table of docs/simulator.md (``bench_sim.json``)."""
+    d = d or load("bench_sim")
+    rows = [[f"({r['pursuers']}, {r['evaders']})", r["repulsion"],
+             _si(r["one_trial_steps_per_s"]),
+             f"{_si(r['batched_trial_steps_per_s'])} ({r['batch_trials']})",
+             _si(r.get("c_steps_per_s")),
+             "-" if "batched_time_vs_c" not in r else f"{r['batched_time_vs_c']:.2f}",
+             "-" if "one_trial_time_vs_c" not in r else f"{r['one_trial_time_vs_c']:.3g}"]
+            for r in d["steps"]]
+    head = f"`{d['command']}`, {machine(d['machine'])}{_sim_smoke(d)}"
+    return head + "\n\n" + md_table(
+        ["(pursuers, evaders)", "repulsion", "one trial, steps/s", "batched (B), trial-steps/s",
+         "C, steps/s", "batched / C time", "one trial / C time"], rows)
+
+
+def sim_check(d: dict[str, Any] | None = None) -> str:
+    """Whether the C step and the Python step agreed before timing."""
+    d = d or load("bench_sim")
+    checks = [r["c_check"] for r in d.get("steps", []) if "c_check" in r]
+    if not checks:
+        return "there was no C compiler in this run, so no check"
+    bad = [c for c in checks if not c["identical_positions"]]
+    return "the positions are **identical** in every case" if not bad else \
+        f"the positions **differ** in {len(bad)} of {len(checks)} cases (max difference " \
+        f"{max(c['max_abs_position_diff'] for c in bad):.1e})"
+
+
+def sim_speed(d: dict[str, Any] | None = None) -> str:
+    """The pursuit and Table 3 figures of docs/simulator.md (``bench_sim.json``)."""
+    d = d or load("bench_sim")
+    out = [f"Before timing, the C step ran next to the Python step: {sim_check(d)}."]
+    if "pursuit_1000x500_1000_steps_cpu_s" in d:
+        t = d["pursuit_1000x500_1000_steps_cpu_s"]
+        met = "met" if t < SIM_TARGETS["pursuit_cpu_s"] else "**not met**"
+        out.append(f"A 1000 x 500 pursuit of 1,000 steps (allocation excluded) takes {t:.2f} "
+                   f"CPU-s (target under {SIM_TARGETS['pursuit_cpu_s']:g} s: {met}).")
+    x = d.get("table3")
+    if x:
+        runner = ""
+        if "run_experiment" in x:
+            runner = (f"; `run_experiment(workers=1)` one trial per task "
+                      f"{x['run_experiment_unbatched']['ms_per_run']:.1f} ms, in the runner's "
+                      f"batches {x['run_experiment']['ms_per_run']:.2f} ms, rows "
+                      f"{'identical' if x['runner_rows_identical'] else '**differ**'}")
+        labels = x["runs"] // x["trials"]
+        out.append(
+            f"Table 3, {x['trials']} trials x {labels} labels = {x['runs']} runs, one worker "
+            f"(median of {x['repeats']}): `simulate` **{x['simulate']['ms_per_run']:.1f} ms** "
+            f"of CPU per run ({x['simulate']['runs_per_cpu_s']:.1f} runs per CPU-second), "
+            f"`simulate_batch` in chunks of {min(x['chunk'], x['trials'])} trials "
+            f"**{x['simulate_batch']['ms_per_run']:.2f} ms** "
+            f"({x['simulate_batch']['runs_per_cpu_s']:.0f} runs per CPU-second): "
+            f"**{x['batch_speedup']:.1f}x**, rows "
+            f"{'identical' if x['rows_identical'] else '**differ**'}{runner}.")
+    if d.get("chunks"):
+        c = d["chunks"]
+        out.append(f"By chunk size ({c[0]['trials']} trials, batched only): " + ", ".join(
+            f"{r['ms_per_run']:.1f} ms per run in chunks of {r['chunk']}" for r in c) + ".")
+    return " ".join(out) + _sim_smoke(d)
+
+
+def _met_at(rows: list[dict[str, Any]], key: str, target: float, size: bool = True) -> str:
+    def where(r: dict[str, Any]) -> str:
+        rep = "all-pursuers" if r["repulsion"] == "all" else "team"
+        at = f"({r['pursuers']}, {r['evaders']}) with {rep} repulsion" if size else \
+            f"with {rep} repulsion"
+        return f"{at} ({r[key]:.2f}x)"
+
+    met = [where(r) for r in rows if r[key] <= target]
+    missed = [where(r) for r in rows if r[key] > target]
+    if not missed:
+        return "met everywhere: " + "; ".join(met)
+    if not met:
+        return "not met anywhere: " + "; ".join(missed)
+    return "met " + ("at " if size else "") + "; ".join(met) + "; **not met** " + \
+        ("at " if size else "") + "; ".join(missed)
+
+
+def sim_targets(d: dict[str, Any] | None = None) -> str:
+    """What the targets of ``bench_sim.py`` say, met or not, from ``bench_sim.json``."""
+    d = d or load("bench_sim")
+    out = []
+    x = d.get("table3")
+    if x:
+        t = SIM_TARGETS["experiment_speedup"]
+        met = "met" if x["batch_speedup"] >= t else "not met"
+        out.append(f"- **Table 3 with batching at least {t:g}x the one-trial runs on one "
+                   f"worker: {met}** ({x['batch_speedup']:.1f}x in chunks of "
+                   f"{min(x['chunk'], x['trials'])}).")
+    rows = [r for r in d.get("steps", []) if "batched_time_vs_c" in r]
+    if not rows:
+        out.append("- The targets against the C step: not measured (no C compiler).")
+    else:
+        out.append(f"- **The batched step at most {SIM_TARGETS['batch_vs_c']:g}x the C step's "
+                   "time**: " + _met_at(rows, "batched_time_vs_c", SIM_TARGETS["batch_vs_c"])
+                   + ".")
+        big = [r for r in rows if (r["pursuers"], r["evaders"]) == (1000, 500)]
+        if big:
+            t = SIM_TARGETS["one_vs_c_large"]
+            out.append(f"- **The one-trial step within {t:g}x of the C step at (1000, 500)**: "
+                       + _met_at(big, "one_trial_time_vs_c", t, size=False) + ".")
+    return "\n".join(out) + ("\n\n" + _sim_smoke(d).strip() if d.get("quick") else "")
