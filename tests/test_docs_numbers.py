@@ -7,6 +7,8 @@
   printed by an executed block from ``docs/hooks/docs_numbers.py``, which reads the files
   ``benchmarks/`` writes under ``benchmarks/results/``.
 - The renderers give back the files' numbers, and the built pages show them.
+- The sections whose measured prose is rendered (:data:`RENDERED_SECTIONS`) type no number
+  with a unit but their settings, definitions and the paper's own numbers.
 - The README types no run time: it names the script that measures it
   (``benchmarks/measure_times.py``, which records the machine).
 """
@@ -594,3 +596,56 @@ def test_the_built_pages_show_the_files_numbers():
     bench = site.page("benchmarks/")
     paper = json.loads((RESULTS / "bench_alloc_paper.json").read_text())
     assert n.ms(paper["summary"]["milp"]["time_sgm_s"]) in bench
+
+
+#: A number typed with a unit (``45 ms``, ``0.6 %``, ``6.6x``, ``18.9k``) or a p-value.
+TYPED_NUMBER = re.compile(r"(?<![\w.])[-+]?\d[\d.,]*(?:\s?%|\s?(?:ms|s|CPU-s|MiB|GiB|min|ns)\b"
+                          r"|x\b|k\b|M\b)|\bp = \d(?:[\d.e-]*\d)?")
+#: (page, heading) -> the numbers its prose may type: settings, definitions, the paper's own.
+#: Everything else these sections state from a run is printed by an executed block.
+RENDERED_SECTIONS = {
+    ("benchmarks.md", "## Measured: which formulation at which size"):
+        {"30 s": "milp's time limit (an option)", "1 ms": "the shift of the geometric mean"},
+    ("reproduction.md", "### Section 5.2: emotional vs rational robots"):
+        {"2 %": "the capture radius against the arena (a definition)"},
+    ("reproduction.md", "### Section 5.3: Table 3, with the decomposition"):
+        {"5.6 %": "the paper's claim", "46.02 %": "the paper's claim"},
+    ("reproduction.md", "## Which conclusions survive the open choices?"):
+        {"95 %": "the interval's level", "5 %": "the tests' level"},
+    ("simulator.md", "## Performance"): {},
+    ("model.md", "## 4. Cost model (eqs. 8-13) {#cost-model}"): {},
+}
+
+
+def section_prose(text: str, heading: str) -> list[str]:
+    """The lines of a page's section (to the next heading of its level or higher), without
+    its code blocks, executed or not."""
+    lines = text.splitlines()
+    level = len(heading.split(" ")[0])
+    out, fence = [], False
+    for line in lines[lines.index(heading) + 1:]:
+        if line.lstrip().startswith("```"):
+            fence = not fence
+            continue
+        if not fence and re.match(rf"#{{1,{level}}} ", line):
+            break
+        if not fence:
+            out.append(line)
+    return out
+
+
+def test_the_guard_finds_a_typed_measured_number():
+    page = ("## A\n\nIt took 45 ms against 102 ms (ratio 0.44; 6.6x, 18.9k steps/s), 0.6 % "
+            "above, p = 0.12.\n```python exec=\"on\"\nprint('53.2 ms')\n```\n## B\n\n1 s\n")
+    found = [TYPED_NUMBER.findall(line) for line in section_prose(page, "## A")]
+    assert sum(found, []) == ["45 ms", "102 ms", "6.6x", "18.9k", "0.6 %", "p = 0.12"]
+
+
+@pytest.mark.parametrize("page,heading", sorted(RENDERED_SECTIONS))
+def test_rendered_sections_type_no_measured_number(page, heading):
+    allowed = RENDERED_SECTIONS[page, heading]
+    typed = [(line, n) for line in section_prose((DOCS / page).read_text(), heading)
+             for n in TYPED_NUMBER.findall(line) if n not in allowed]
+    assert not typed, (f"{page}, {heading}: numbers typed in the prose (render them from a "
+                       f"results file with docs/hooks/docs_prose.py, or allow a setting "
+                       f"here with its reason): {typed}")

@@ -20,7 +20,13 @@ file (``benchmarks/results/``)                      written by
 ``decentralised.json``                              ``benchmarks/bench_decentralised.py``
 ``bench_lp.json``                                   ``benchmarks/bench_lp.py``
 ``large_team.json``                                 ``benchmarks/bench_large_team.py``
+``emotional_noise.json``                            ``benchmarks/emotional_noise.py``
+``bench_cost.json``                                 ``benchmarks/bench_cost.py --out``
+``bench_sim.json``                                  ``benchmarks/bench_sim.py --out``
 =================================================  =========================================
+
+The measured sentences around the tables (advice, readings, targets met or not) are
+rendered by ``docs_prose.py``, beside this module.
 
 ``tests/test_docs_numbers.py`` checks that no page types a measured table and that these
 functions give back the files' numbers.
