@@ -116,7 +116,8 @@ RENDERED = {  # page -> the docs_numbers calls its executed blocks make
     "model.md": ["decay_run()", "decay_table()", "decay_claims()", "cost_speed()"],
     "simulator.md": ["decay_claims()", "sim_steps_table()", "sim_speed()", "sim_targets()"],
     "formulations.md": ["large_scale_table()", "lp_run()", "lp_table()", "hungarian_speed()",
-                        "large_team()", "decentralised_speed()", "decentralised_table()"],
+                        "large_team()", "decentralised_speed()", "decentralised_table()",
+                        "milp_highs_claims()", "milp_highs_table()"],
 }
 
 
@@ -419,6 +420,34 @@ def test_the_simulator_targets_follow_the_numbers(monkeypatch):
     assert "not measured (no C compiler)" in p.sim_targets(
         {**d, "steps": [{k: v for k, v in r.items() if "c" not in k.split("_")}
                         for r in d["steps"]]})
+
+
+def test_the_milp_highs_figures_follow_the_file(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("milp_highs")
+    table = p.milp_highs_table()
+    for r in d["rows"]:
+        assert f"| {r['instance']} | " in table
+        assert f"| {r['milp']['wall_s']:.1f} |" in table
+    text = p.milp_highs_claims()
+    assert f"--time-limit {max(r['time_limit'] for r in d['rows']):g}`" in text
+    rows = [json.loads(json.dumps(r)) for r in d["rows"]]
+    for r in rows:
+        r["milp"]["objective"] = r["highspy"]["objective"]
+        r["highspy_evader_major"]["objective"] = r["highspy"]["objective"]
+        r["milp"]["wall_s"] = r["highspy"]["wall_s"] = r["time_limit"]
+    text = p.milp_highs_claims({**d, "rows": rows})
+    assert "finds what highspy called directly finds on every instance" in text
+    assert "within 10 % of its limit on every instance" in text
+    assert "better on 0 of the" in text and "times the objective" not in text
+    with_obj = next(r for r in rows if r["highspy"]["objective"])
+    with_obj["milp"]["objective"] = 2 * with_obj["highspy"]["objective"]
+    with_obj["highspy_evader_major"]["objective"] = 3 * with_obj["highspy"]["objective"]
+    with_obj["milp"]["wall_s"] = 2 * with_obj["time_limit"]
+    text = p.milp_highs_claims({**d, "rows": rows})
+    assert f"(worse on {with_obj['instance']})" in text
+    assert f"3.0 times the objective on {with_obj['instance']}" in text
+    assert f"on {len(rows) - 1} of the {len(rows)} (at most" in text
 
 
 def test_the_decay_table_is_the_files_numbers():

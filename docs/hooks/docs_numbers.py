@@ -23,6 +23,7 @@ file (``benchmarks/results/``)                      written by
 ``emotional_noise.json``                            ``benchmarks/emotional_noise.py``
 ``bench_cost.json``                                 ``benchmarks/bench_cost.py --out``
 ``bench_sim.json``                                  ``benchmarks/bench_sim.py --out``
+``milp_highs.json``                                 ``benchmarks/bench_milp_highs.py``
 =================================================  =========================================
 
 The measured sentences around the tables (advice, readings, targets met or not) are

@@ -20,7 +20,19 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from docs_numbers import interval, load, machine, md_table, ms, pct_small, pval, secs, signed, smoke
+from docs_numbers import (
+    RESULTS,
+    interval,
+    load,
+    machine,
+    md_table,
+    ms,
+    pct_small,
+    pval,
+    secs,
+    signed,
+    smoke,
+)
 
 # --------------------------------------------------------------------------- benchmarks.md
 #: the label of a formulation in the benchmark files -> the formulation (the YAML files)
@@ -567,3 +579,72 @@ def sim_targets(d: dict[str, Any] | None = None) -> str:
             out.append(f"- **The one-trial step within {t:g}x of the C step at (1000, 500)**: "
                        + _met_at(big, "one_trial_time_vs_c", t, size=False) + ".")
     return "\n".join(out) + ("\n\n" + _sim_smoke(d).strip() if d.get("quick") else "")
+
+
+# --------------------------------------------------------------------------- formulations.md
+def _bench_script(name: str) -> Any:
+    """A script of ``benchmarks/`` as a module (its sibling ``measure_times`` importable)."""
+    import importlib.util
+    import sys
+
+    here = RESULTS.parent
+    if str(here) not in sys.path:
+        sys.path.append(str(here))
+    spec = importlib.util.spec_from_file_location(f"_bench_{name}", here / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _objective(run: dict[str, Any]) -> float | None:
+    return run.get("objective")
+
+
+def milp_highs_table(d: dict[str, Any] | None = None) -> str:
+    """``milp`` against highspy called directly (docs/formulations.md): the table
+    ``benchmarks/README.md`` shows, printed by ``bench_milp_highs.py``'s own ``table``."""
+    d = d or load("milp_highs")
+    return _bench_script("bench_milp_highs").table(d)
+
+
+def milp_highs_claims(d: dict[str, Any] | None = None) -> str:
+    """What the milp-vs-highspy table says, computed from ``milp_highs.json``."""
+    d = d or load("milp_highs")
+    rows = d["rows"]
+    limits = sorted({r["time_limit"] for r in rows})
+    limit = max(limits)
+
+    def same(a: float | None, b: float | None) -> bool:
+        return (a is None) == (b is None) and (a is None or abs(a - b) <= 1e-6 * max(1, abs(b)))
+
+    n = len(rows)
+    agree = sum(same(_objective(r["milp"]), _objective(r["highspy"])) for r in rows)
+    worse = [r["instance"] for r in rows
+             if _objective(r["highspy"]) is not None and (
+                 _objective(r["milp"]) is None
+                 or _objective(r["milp"]) > _objective(r["highspy"]) + 1e-6)]
+    finds = ("finds what highspy called directly finds on every instance" if agree == n else
+             f"finds what highspy called directly finds on {agree} of the {n} instances"
+             + ("" if not worse else f" (worse on {', '.join(worse)})"))
+    within = {k: [r for r in rows if r[k]["wall_s"] <= 1.1 * r["time_limit"]]
+              for k in ("milp", "highspy")}
+    slowest = {k: max(r[k]["wall_s"] for r in rows) for k in ("milp", "highspy")}
+    def count(k: str) -> str:
+        return "every instance" if len(within[k]) == n else f"{len(within[k])} of the {n}"
+
+    keeps = (f"`milp` ends within 10 % of its limit on {count('milp')} (at most "
+             f"{slowest['milp']:.1f} s), highspy direct on {count('highspy')} (up to "
+             f"{slowest['highspy']:.1f} s)")
+    both = [(r["instance"], _objective(r["highspy_evader_major"]) / _objective(r["highspy"]))
+            for r in rows if _objective(r["highspy"]) and _objective(r["highspy_evader_major"])]
+    better = sum(x < 1 - 1e-9 for _, x in both)
+    worst = max(both, key=lambda x: x[1], default=None)
+    order = (f"evader-major variables are better on {better} of the {len(both)} instances "
+             f"where both found an incumbent" + ("" if worst is None or worst[1] <= 1 else
+                                        f" and {worst[1]:.1f} times the objective on "
+                                        f"{worst[0]}"))
+    keep = "so `milp` keeps pursuer-major" if better < len(both) else \
+        "(`milp` uses pursuer-major)"
+    return (f"Measured by `python benchmarks/bench_milp_highs.py --time-limit {limit:g}` "
+            f"(objective / dual bound / wall seconds of the whole call; - : no incumbent): "
+            f"`milp` {finds}; {keeps}; {order}, {keep}.")
