@@ -630,7 +630,8 @@ def test_the_built_pages_show_the_files_numbers():
 #: A number typed with a unit (``45 ms``, ``0.6 %``, ``6.6x``, ``18.9k``) or a p-value.
 TYPED_NUMBER = re.compile(r"(?<![\w.])[-+]?\d[\d.,]*(?:\s?%|\s?(?:ms|s|CPU-s|MiB|GiB|min|ns)\b"
                           r"|x\b|k\b|M\b)|\bp = \d(?:[\d.e-]*\d)?")
-#: (page, heading) -> the numbers its prose may type: settings, definitions, the paper's own.
+#: (page, heading) -> the numbers (or phrases) its prose may type, with the reason: settings,
+#: definitions, the paper's own numbers, a record of a run that cannot be repeated.
 #: Everything else these sections state from a run is printed by an executed block.
 RENDERED_SECTIONS = {
     ("benchmarks.md", "## Measured: which formulation at which size"):
@@ -641,7 +642,10 @@ RENDERED_SECTIONS = {
         {"5.6 %": "the paper's claim", "46.02 %": "the paper's claim"},
     ("reproduction.md", "## Which conclusions survive the open choices?"):
         {"95 %": "the interval's level", "5 %": "the tests' level"},
-    ("simulator.md", "## Performance"): {},
+    ("simulator.md", "## Performance"): {
+        "1.1x as fast at (10, 5) and 1.2x at (100, 50) with team repulsion, 2.7x at (1000, 500)":
+            "a record of a comparison with the step before issue 13, which no longer exists",
+        "**0.84-0.89x at (1000, 500)": "the same record"},
     ("model.md", "## 4. Cost model (eqs. 8-13) {#cost-model}"): {},
 }
 
@@ -672,9 +676,11 @@ def test_the_guard_finds_a_typed_measured_number():
 
 @pytest.mark.parametrize("page,heading", sorted(RENDERED_SECTIONS))
 def test_rendered_sections_type_no_measured_number(page, heading):
-    allowed = RENDERED_SECTIONS[page, heading]
-    typed = [(line, n) for line in section_prose((DOCS / page).read_text(), heading)
-             for n in TYPED_NUMBER.findall(line) if n not in allowed]
+    prose = " ".join(section_prose((DOCS / page).read_text(), heading))
+    prose = " ".join(prose.split())
+    for allowed in RENDERED_SECTIONS[page, heading]:  # a setting or a record, with its reason
+        prose = re.sub(r"(?<![\w.])" + re.escape(allowed), "", prose)
+    typed = TYPED_NUMBER.findall(prose)
     assert not typed, (f"{page}, {heading}: numbers typed in the prose (render them from a "
                        f"results file with docs/hooks/docs_prose.py, or allow a setting "
                        f"here with its reason): {typed}")
