@@ -358,6 +358,8 @@ DEFAULT_THRESHOLD = "threshold=0.3"  # TA_ECF's threshold in table3.yaml: the de
 def _trend(values: list[float]) -> str:
     """``grow``, ``shrink`` or ``change``: how a sequence moves."""
     steps = [b - a for a, b in zip(values, values[1:], strict=False)]
+    if not steps:
+        return "change"
     return "grow" if all(x > 0 for x in steps) else \
         "shrink" if all(x < 0 for x in steps) else "change"
 
@@ -378,7 +380,8 @@ def robustness_reading(d: dict[str, Any] | None = None) -> str:
     c4 = claims["the TA_P-TA_ECF gap comes from fill_spare"]
 
     def diffs(factor: str, claim: str) -> list[float]:
-        return [abs(s["claims"][claim]["mean_diff"] or 0) for s in f[factor]["settings"]]
+        settings = f.get(factor, {}).get("settings", [])
+        return [abs(s["claims"][claim]["mean_diff"] or 0) for s in settings]
 
     both = _where(c1) if _where(c1) == _where(c2) else f"{_where(c1)} (faster) and " \
         f"{_where(c2)} (less variable)"
