@@ -7,6 +7,8 @@
   printed by an executed block from ``docs/hooks/docs_numbers.py``, which reads the files
   ``benchmarks/`` writes under ``benchmarks/results/``.
 - The renderers give back the files' numbers, and the built pages show them.
+- The sections whose measured prose is rendered (:data:`RENDERED_SECTIONS`) type no number
+  with a unit but their settings, definitions and the paper's own numbers.
 - The README types no run time: it names the script that measures it
   (``benchmarks/measure_times.py``, which records the machine).
 """
@@ -70,6 +72,14 @@ def numbers():
     return mod
 
 
+def prose(monkeypatch):
+    """docs/hooks/docs_prose.py (it imports docs_numbers, as the site build has it)."""
+    monkeypatch.syspath_prepend(str(DOCS / "hooks"))
+    import docs_prose
+
+    return docs_prose
+
+
 def test_the_pattern_finds_a_typed_measured_table():
     page = "| label | time |\n|---|---|\n| lp | 13.74 ms |\n| milp | 5 % |\n"
     assert list(typed_measured_tables(page)) == ["| label | time |"]
@@ -97,28 +107,30 @@ RENDERED = {  # page -> the docs_numbers calls its executed blocks make
     "reproduction.md": ["table2_table()", "paper_percentages()", "section52_table()",
                         "table3_table()", "table3_percentages()", "table3_paired()",
                         "robustness_table()", "robustness_claims()", "robustness_run()",
-                        "stated_time('reproduce_all')"],
+                        "stated_time('reproduce_all')", "section52_reading()",
+                        "table3_reading()", "robustness_reading()"],
     "benchmarks.md": ['alloc_table("alloc_paper")', 'alloc_table("alloc_coalition")',
                       'alloc_table("alloc_coalition_large")', 'alloc_table("alloc_orlib")',
-                      "gap_large_table()", "gap_large_claims()"],
+                      "gap_large_table()", "gap_large_claims()", "alloc_advice()"],
     "experiments.md": ["results_load()"],
-    "model.md": ["decay_run()", "decay_table()", "decay_claims()"],
-    "simulator.md": ["decay_claims()"],
+    "model.md": ["decay_run()", "decay_table()", "decay_claims()", "cost_speed()"],
+    "simulator.md": ["decay_claims()", "sim_steps_table()", "sim_speed()", "sim_targets()"],
     "formulations.md": ["large_scale_table()", "lp_run()", "lp_table()", "hungarian_speed()",
-                        "large_team()", "decentralised_speed()", "decentralised_table()"],
+                        "large_team()", "decentralised_speed()", "decentralised_table()",
+                        "milp_highs_claims()", "milp_highs_table()"],
 }
 
 
 @pytest.mark.parametrize("page", sorted(RENDERED))
-def test_pages_render_their_measured_tables(page):
+def test_pages_render_their_measured_tables(page, monkeypatch):
     text = (DOCS / page).read_text()
     blocks = re.findall(r'```python exec="on"[^\n]*\n(.*?)```', text, re.S)
     calls = "".join(blocks)
     for call in RENDERED[page]:
         assert call in calls, f"{page}: no executed block calls {call}"
-    n = numbers()
+    names = {**vars(numbers()), **vars(prose(monkeypatch))}
     for call in RENDERED[page]:
-        assert eval(f"n.{call}", {"n": n})  # renders from the committed files
+        assert eval(call, names)  # renders from the committed files
 
 
 def test_every_results_file_records_its_machine():
@@ -157,6 +169,285 @@ def test_the_allocation_tables_are_the_files_numbers():
                       f"{s['solved']} | {n.pct(s['gap_mean'])} | {n.pct(s['gap_max'])} | " \
                       f"{n.ms(s['time_sgm_s'])} |"
                 assert row in text, (name, row)
+
+
+def _alloc_docs():
+    return {name: json.loads((RESULTS / f"bench_{name}.json").read_text())
+            for name in ("alloc_paper", "alloc_coalition", "alloc_coalition_large",
+                         "alloc_orlib")}
+
+
+def test_the_allocation_advice_is_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    docs = _alloc_docs()
+    text = p.alloc_advice()
+    paper = p._by_name(next(iter(p._groups(docs["alloc_paper"]).values())))
+    assert f"in {p.ms(paper['milp']['time_sgm_s'])}, " in text
+    assert f"within {p.pct_small(paper['lp']['gap_mean'])} on average, " in text
+    assert f"on only {paper['hungarian']['feasible']} and {paper['ecf_auction']['feasible']} " \
+        f"of the {paper['milp']['instances']} problems" in text
+    large = p._by_name(next(iter(p._groups(docs["alloc_coalition_large"]).values())))
+    assert f"in {p.secs(large['lp']['time_sgm_s'])} it returns" in text
+    assert f"incumbents are {p.pct_small(large['milp']['gap_mean'])} above the best" in text
+    groups = sorted(p._groups(docs["alloc_coalition"]).items(), key=lambda g: p._size(g[0]))
+    last = p._by_name(groups[-1][1])["milp"]
+    assert f"to {p.secs(last['time_sgm_s'])})." in text
+    gap = [s for g, s in docs["alloc_orlib"]["groups"].items()
+           if not g.lower().startswith("assign")]
+    worst = max(s["lp"]["gap_max"] for s in gap)
+    assert f"({p.pct_small(worst)} at worst); " in text.splitlines()[-1]
+    assert len(text.splitlines()) == 6
+
+
+def _set(doc, label, **values):
+    """``doc`` with ``values`` in the summary of ``label`` in every group."""
+    doc = json.loads(json.dumps(doc))
+    for summary in [doc["summary"], *(doc.get("groups") or {}).values()]:
+        if label in summary:
+            summary[label].update(values)
+    return doc
+
+
+def test_the_allocation_advice_follows_the_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    docs = _alloc_docs()
+    t = p._by_name(next(iter(p._groups(docs["alloc_paper"]).values())))["lp"]["time_sgm_s"]
+    slow = {**docs, "alloc_paper": _set(docs["alloc_paper"], "milp", time_sgm_s=10 * t,
+                                        solved=3)}
+    text = p.alloc_advice(slow)
+    assert "size (10 x 5), use `lp`**: `milp` proves 3 of the 50 optima" in text
+    assert "slower than `lp`" in text
+    fast = {**docs, "alloc_paper": _set(docs["alloc_paper"], "milp", time_sgm_s=t / 10)}
+    assert "faster than `lp`" in p.alloc_advice(fast)
+    assert "as fast as `lp`" in p.alloc_advice(
+        {**docs, "alloc_paper": _set(docs["alloc_paper"], "milp", time_sgm_s=t)})
+    # lp slower than milp and infeasible somewhere at the middle sizes: the advice turns
+    mid = _set(docs["alloc_coalition"], "lp", time_sgm_s=100.0, feasible=9)
+    text = p.alloc_advice({**docs, "alloc_coalition": mid})
+    assert ", use `milp`**: `lp` is feasible on 18 of the 20 instances" in text
+    # milp proving optima at (1000, 200): lp no longer the only practical one
+    big = _set(docs["alloc_coalition_large"], "milp_30s", solved=3, gap_mean=0.0)
+    text = p.alloc_advice({**docs, "alloc_coalition_large": big})
+    assert "`lp` against `milp`" in text and "`milp` proves 3 of 3 optima" in text
+    orlib = _set(docs["alloc_orlib"], "milp", solved=0)
+    orlib = _set(orlib, "lp", bounds_invalid=0)
+    text = p.alloc_advice({**docs, "alloc_orlib": orlib})
+    assert "`milp` reaches 0 of the 21 known optima" in text
+    assert "every reported bound is on the right side" in text
+    orlib = _set(orlib, "lp", bounds_invalid=1)
+    assert "reported bounds are on the wrong side" in p.alloc_advice({**docs,
+                                                                      "alloc_orlib": orlib})
+
+
+def _doc(name):
+    return json.loads((RESULTS / f"{name}.json").read_text())
+
+
+def _edit(doc, path, value):
+    """A copy of ``doc`` with the item at ``path`` (a tuple of keys) set to ``value``."""
+    doc = json.loads(json.dumps(doc))
+    x = doc
+    for key in path[:-1]:
+        x = x[key]
+    x[path[-1]] = value
+    return doc
+
+
+def test_the_section52_reading_is_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d, noise = _doc("reproduce_emotional_vs_rational"), _doc("emotional_noise")
+    text = p.section52_reading()
+    pair = next(q for q in d["paired"] if (q["a"], q["b"]) == ("emotional", "rational"))
+    assert f"({p.signed(pair['mean_diff'])} s {p.interval(pair['ci95'])}, p = " \
+        f"{p.pval(pair['p_value'])})" in text
+    for level in noise["levels"]:
+        q = level["paired"]
+        assert f"noise {level['position_noise']:g} gives emotional - rational = " \
+            f"{p.signed(q['mean_diff'])} s {p.interval(q['ci95'])}, p = {p.pval(q['p_value'])}" \
+            in text
+    assert f"`{noise['command']}`" in text
+    trials = min(level["trials"] for level in noise["levels"])
+    assert ("smoke run" in text) == (trials < 100)
+
+
+def test_the_section52_reading_follows_the_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d, noise = _doc("reproduce_emotional_vs_rational"), _doc("emotional_noise")
+    i = next(i for i, q in enumerate(d["paired"]) if (q["a"], q["b"]) ==
+             ("emotional", "rational"))
+    slower = _edit(d, ("single_scenario", "emotional", "total_time"),
+                   d["single_scenario"]["rational"]["total_time"] + 0.3)
+    text = p.section52_reading(slower, noise)
+    assert "the emotional team is slower, by 3 time steps (0.3 s), against" in text
+    tie = _edit(d, ("paired", i, "p_value"), 0.5)
+    assert "the two teams do not differ significantly" in p.section52_reading(tie, noise)
+    emo = _edit(_edit(d, ("paired", i, "mean_diff"), -2.0), ("paired", i, "p_value"), 0.001)
+    assert "the paper's 5.2 claim survives" in p.section52_reading(emo, noise)
+    lv = _edit(noise, ("levels", 0, "paired"), {"mean_diff": -1.0, "ci95": [-2, -0.5],
+                                                "p_value": 0.01})
+    assert "(the emotional team faster)" in p.section52_reading(d, lv)
+
+
+def test_the_table3_reading_is_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("reproduce_table3")
+    text = p.table3_reading()
+    dec = d["decomposition"]
+    assert f"(paired p = {p.pval(dec['TA_P vs TA_ECF (TA_P - TA_ECF)']['p_value'])})" in text
+    assert f"({d['derived'][0]['value_pct']:.1f} % instead of " \
+        f"{d['paper']['claimed']['mean_improvement_pct']:g} %)" in text
+    assert f"faster than TA_P by {dec['emotion (TA_P - rational)']['mean_diff']:.1f} s" in text
+    tie = dec["TA_ECF vs rational without fill_spare (TA_ECF - rational_no_fill)"]
+    assert f"rational_no_fill: {p.signed(tie['mean_diff'])} s " in text
+
+
+def test_the_table3_reading_follows_the_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("reproduce_table3")
+    key = "TA_ECF vs rational without fill_spare (TA_ECF - rational_no_fill)"
+    beats = _edit(_edit(d, ("decomposition", key, "mean_diff"), 5.0),
+                  ("decomposition", key, "p_value"), 0.001)
+    assert "allocation beats TA_ECF" in p.table3_reading(beats)
+    emo = _edit(_edit(d, ("decomposition", "emotion (TA_P - rational)", "mean_diff"), -3.0),
+                ("decomposition", "emotion (TA_P - rational)", "p_value"), 0.001)
+    assert "emotion helps: TA_P is faster than the rational robot" in p.table3_reading(emo)
+    same = _edit(d, ("derived", 0, "value_pct"), 5.7)
+    assert "the margins are about the same (5.7 % instead of" in p.table3_reading(same)
+    var = _edit(d, ("summary", "TA_P", "variance"), 10 ** 6)
+    assert "TA_P does not beat TA_ECF in variance" in p.table3_reading(var)
+    slow = _edit(d, ("summary", "TA_ECF", "mean"), 10 ** 4)
+    assert "(the slowest: `TA_ECF`)" in p.table3_reading(slow)
+
+
+def test_the_robustness_reading_is_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("robustness")
+    text = p.robustness_reading()
+    high = d["factors"]["threshold"]["settings"][-1]
+    if high["summary"]["TA_ECF"]["censored"]:
+        assert f"{high['summary']['TA_ECF']['censored']} of {d['trials']} TA_ECF runs never" \
+            in text
+    default = next(s for s in d["factors"]["threshold"]["settings"]
+                   if s["setting"] == p.DEFAULT_THRESHOLD)
+    t = default["claims"]["the TA_P-TA_ECF gap comes from fill_spare"]["rational_no_fill - TA_ECF"]
+    assert f"TA_ECF ({p.signed(t['mean_diff'], 1)} s" in text
+    assert f"p = {p.pval(t['p_value'])})." in text
+    for failed in d["claims"]["the TA_P-TA_ECF gap comes from fill_spare"]["failed_at"]:
+        assert f"`{failed.split(': ', 1)[1]}`" in text
+
+
+def test_the_robustness_reading_follows_the_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("robustness")
+    c = d["claims"]["emotional faster than rational"]
+    some = _edit(d, ("claims", "emotional faster than rational"),
+                 {**c, "held": 2, "held_everywhere": False})
+    assert "faster than the rational one at 2 of the 21 settings**" in p.robustness_reading(some)
+    w = d["factors"]["w_emotion"]["settings"]
+    i = next(i for i, s in enumerate(w) if s["setting"] == "w_emotion=0")
+    path = ("factors", "w_emotion", "settings", i, "claims", "emotional faster than rational",
+            "mean_diff")
+    assert "should be exactly 0" in p.robustness_reading(_edit(d, path, 0.4))
+    t = next(i for i, s in enumerate(d["factors"]["threshold"]["settings"])
+             if s["setting"] == p.DEFAULT_THRESHOLD)
+    path = ("factors", "threshold", "settings", t, "claims",
+            "the TA_P-TA_ECF gap comes from fill_spare", "rational_no_fill - TA_ECF")
+    r = _edit(d, path, {"mean_diff": -9.0, "ci95": [-12.0, -6.0], "p_value": 0.001})
+    assert "without `fill_spare` beats TA_ECF (-9.0 s [-12.0, -6.0], p = 1e-03)" in \
+        p.robustness_reading(r)
+    c4 = d["claims"]["the TA_P-TA_ECF gap comes from fill_spare"]
+    every = _edit(d, ("claims", "the TA_P-TA_ECF gap comes from fill_spare"),
+                  {**c4, "held": 21, "held_everywhere": True, "failed_at": []})
+    assert "**The fill_spare explanation holds at every setting**" in \
+        p.robustness_reading(every)
+
+
+def test_the_cost_sentence_is_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("bench_cost")
+    text = p.cost_speed()
+    assert f"took {1e3 * d['cost_best_s']:.0f} ms against {1e3 * d['lsa_best_s']:.0f} ms" in text
+    assert f"ratio {d['ratio']:.2f}, target at most {d['target']:g}: " in text
+    assert ("**not met**" in text) == (d["ratio"] > d["target"])
+    assert "**not met**" in p.cost_speed({**d, "ratio": 0.9})
+    assert ": met)" in p.cost_speed({**d, "ratio": 0.5})
+
+
+def test_the_simulator_figures_are_the_files_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("bench_sim")
+    table = p.sim_steps_table()
+    lines = table.split("\n\n", 1)[1].splitlines()[2:]
+    assert len(lines) == len(d["steps"])
+    for line, r in zip(lines, d["steps"], strict=True):
+        assert line.startswith(f"| ({r['pursuers']}, {r['evaders']}) | {r['repulsion']} | "
+                               f"{p._si(r['one_trial_steps_per_s'])} | ")
+        if "batched_time_vs_c" in r:
+            assert f"| {r['batched_time_vs_c']:.2f} |" in line
+    speed = p.sim_speed()
+    x = d["table3"]
+    assert f"`simulate` **{x['simulate']['ms_per_run']:.1f} ms**" in speed
+    assert f"**{x['simulate_batch']['ms_per_run']:.2f} ms**" in speed
+    assert f"**{x['batch_speedup']:.1f}x**" in speed
+    assert f"takes {d['pursuit_1000x500_1000_steps_cpu_s']:.2f} CPU-s" in speed
+    for r in d.get("chunks", []):
+        assert f"{r['ms_per_run']:.1f} ms per run in chunks of {r['chunk']}" in speed
+    targets = p.sim_targets()
+    assert f"({x['batch_speedup']:.1f}x in chunks of {min(x['chunk'], x['trials'])})" in targets
+    assert ("smoke run" in speed) == ("smoke run" in table) == bool(d["quick"])
+    full = {**d, "quick": False}
+    assert "smoke run" not in p.sim_speed(full) + p.sim_steps_table(full) + p.sim_targets(full)
+
+
+def test_the_simulator_targets_follow_the_numbers(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("bench_sim")
+    rows = [{**r, "batched_time_vs_c": 1.0, "one_trial_time_vs_c": 1.0} for r in d["steps"]]
+    text = p.sim_targets({**d, "steps": rows, "table3": {**d["table3"], "batch_speedup": 6.0}})
+    assert "on one worker: met** (6.0x" in text
+    assert "C step's time**: met everywhere" in text
+    assert "(1000, 500)**: met everywhere" in text
+    rows[0] = {**rows[0], "batched_time_vs_c": 3.0}
+    rows[-1] = {**rows[-1], "one_trial_time_vs_c": 4.0}
+    text = p.sim_targets({**d, "steps": rows, "table3": {**d["table3"], "batch_speedup": 2.0}})
+    assert "on one worker: not met** (2.0x" in text
+    first = rows[0]
+    assert f"**not met** at ({first['pursuers']}, {first['evaders']}) with " in text
+    assert "(4.00x)" in text and "**not met** with " in text
+    check = [{**r, "c_check": {**r["c_check"], "identical_positions": False,
+                               "max_abs_position_diff": 1e-9}} for r in d["steps"]]
+    assert f"**differ** in {len(check)} of {len(check)}" in p.sim_speed({**d, "steps": check})
+    assert "not measured (no C compiler)" in p.sim_targets(
+        {**d, "steps": [{k: v for k, v in r.items() if "c" not in k.split("_")}
+                        for r in d["steps"]]})
+
+
+def test_the_milp_highs_figures_follow_the_file(monkeypatch):
+    p = prose(monkeypatch)
+    d = _doc("milp_highs")
+    table = p.milp_highs_table()
+    for r in d["rows"]:
+        assert f"| {r['instance']} | " in table
+        assert f"| {r['milp']['wall_s']:.1f} |" in table
+    text = p.milp_highs_claims()
+    assert f"--time-limit {max(r['time_limit'] for r in d['rows']):g}`" in text
+    rows = [json.loads(json.dumps(r)) for r in d["rows"]]
+    for r in rows:
+        r["milp"]["objective"] = r["highspy"]["objective"]
+        r["highspy_evader_major"]["objective"] = r["highspy"]["objective"]
+        r["milp"]["wall_s"] = r["highspy"]["wall_s"] = r["time_limit"]
+    text = p.milp_highs_claims({**d, "rows": rows})
+    assert "finds what highspy called directly finds on every instance" in text
+    assert "within 10 % of its limit on every instance" in text
+    assert "better on 0 of the" in text and "times the objective" not in text
+    with_obj = next(r for r in rows if r["highspy"]["objective"])
+    with_obj["milp"]["objective"] = 2 * with_obj["highspy"]["objective"]
+    with_obj["highspy_evader_major"]["objective"] = 3 * with_obj["highspy"]["objective"]
+    with_obj["milp"]["wall_s"] = 2 * with_obj["time_limit"]
+    text = p.milp_highs_claims({**d, "rows": rows})
+    assert f"(worse on {with_obj['instance']})" in text
+    assert f"3.0 times the objective on {with_obj['instance']}" in text
+    assert f"on {len(rows) - 1} of the {len(rows)} (at most" in text
 
 
 def test_the_decay_table_is_the_files_numbers():
@@ -334,3 +625,62 @@ def test_the_built_pages_show_the_files_numbers():
     bench = site.page("benchmarks/")
     paper = json.loads((RESULTS / "bench_alloc_paper.json").read_text())
     assert n.ms(paper["summary"]["milp"]["time_sgm_s"]) in bench
+
+
+#: A number typed with a unit (``45 ms``, ``0.6 %``, ``6.6x``, ``18.9k``) or a p-value.
+TYPED_NUMBER = re.compile(r"(?<![\w.])[-+]?\d[\d.,]*(?:\s?%|\s?(?:ms|s|CPU-s|MiB|GiB|min|ns)\b"
+                          r"|x\b|k\b|M\b)|\bp = \d(?:[\d.e-]*\d)?")
+#: (page, heading) -> the numbers (or phrases) its prose may type, with the reason: settings,
+#: definitions, the paper's own numbers, a record of a run that cannot be repeated.
+#: Everything else these sections state from a run is printed by an executed block.
+RENDERED_SECTIONS = {
+    ("benchmarks.md", "## Measured: which formulation at which size"):
+        {"30 s": "milp's time limit (an option)", "1 ms": "the shift of the geometric mean"},
+    ("reproduction.md", "### Section 5.2: emotional vs rational robots"):
+        {"2 %": "the capture radius against the arena (a definition)"},
+    ("reproduction.md", "### Section 5.3: Table 3, with the decomposition"):
+        {"5.6 %": "the paper's claim", "46.02 %": "the paper's claim"},
+    ("reproduction.md", "## Which conclusions survive the open choices?"):
+        {"95 %": "the interval's level", "5 %": "the tests' level"},
+    ("simulator.md", "## Performance"): {
+        "1.1x as fast at (10, 5) and 1.2x at (100, 50) with team repulsion, 2.7x at (1000, 500)":
+            "a record of a comparison with the step before issue 13, which no longer exists",
+        "**0.84-0.89x at (1000, 500)": "the same record"},
+    ("model.md", "## 4. Cost model (eqs. 8-13) {#cost-model}"): {},
+}
+
+
+def section_prose(text: str, heading: str) -> list[str]:
+    """The lines of a page's section (to the next heading of its level or higher), without
+    its code blocks, executed or not."""
+    lines = text.splitlines()
+    level = len(heading.split(" ")[0])
+    out, fence = [], False
+    for line in lines[lines.index(heading) + 1:]:
+        if line.lstrip().startswith("```"):
+            fence = not fence
+            continue
+        if not fence and re.match(rf"#{{1,{level}}} ", line):
+            break
+        if not fence:
+            out.append(line)
+    return out
+
+
+def test_the_guard_finds_a_typed_measured_number():
+    page = ("## A\n\nIt took 45 ms against 102 ms (ratio 0.44; 6.6x, 18.9k steps/s), 0.6 % "
+            "above, p = 0.12.\n```python exec=\"on\"\nprint('53.2 ms')\n```\n## B\n\n1 s\n")
+    found = [TYPED_NUMBER.findall(line) for line in section_prose(page, "## A")]
+    assert sum(found, []) == ["45 ms", "102 ms", "6.6x", "18.9k", "0.6 %", "p = 0.12"]
+
+
+@pytest.mark.parametrize("page,heading", sorted(RENDERED_SECTIONS))
+def test_rendered_sections_type_no_measured_number(page, heading):
+    prose = " ".join(section_prose((DOCS / page).read_text(), heading))
+    prose = " ".join(prose.split())
+    for allowed in RENDERED_SECTIONS[page, heading]:  # a setting or a record, with its reason
+        prose = re.sub(r"(?<![\w.])" + re.escape(allowed), "", prose)
+    typed = TYPED_NUMBER.findall(prose)
+    assert not typed, (f"{page}, {heading}: numbers typed in the prose (render them from a "
+                       f"results file with docs/hooks/docs_prose.py, or allow a setting "
+                       f"here with its reason): {typed}")
