@@ -17,11 +17,17 @@ from .diversify import improve
 from .lagrangian import LAGRANGIAN_ITERATIONS, cover_case, lagrangian_cover
 from .local_search import SEARCH_ITERATIONS, SEARCH_KICKS, LocalSearch
 
-__all__ = ["COVER_SEARCH_EFFORT", "repair"]
+__all__ = ["COVER_DIVERSIFY_EFFORT", "COVER_SEARCH_EFFORT", "repair"]
 
 #: The local search effort after the cover Lagrangian, whose covers leave it little to do
 #: (measured: more did not change the allocations of the benchmark).
 COVER_SEARCH_EFFORT = 0.03
+#: The diversification effort after the cover Lagrangian (its rounds and stall limit are
+#: scaled by it). Measured on ``random_coalition``: at full effort it took 2.5 x the time of
+#: the call without it at 1000 x 200 for 0.02 % lower costs (so a pursuit that re-allocates
+#: a thousand pursuers every few steps ran 3 x longer), 1.3 x at 200 x 50 for 0.09 %; at 0.25,
+#: about the time without it and 0.05 % at 200 x 50.
+COVER_DIVERSIFY_EFFORT = 0.25
 
 
 def repair(
@@ -113,12 +119,14 @@ def repair(
     m, k = problem.shape
     starts = []
     ls_effort = effort
+    div_effort = effort
     if cover_case(problem):
         iters = int(round(LAGRANGIAN_ITERATIONS * effort)) + 1
         s, _ = lagrangian_cover(problem, pi, iters, deadline, info)
         if s is not None:
             starts.append(s)
         ls_effort = COVER_SEARCH_EFFORT * effort
+        div_effort = COVER_DIVERSIFY_EFFORT * effort
     elif (maxcap := integer_case(problem)) is not None:
         s = construct_integer(problem, pi, mu, maxcap, rounds, neighbours)
         if s is not None and problem.is_feasible(s):
@@ -150,7 +158,7 @@ def repair(
     if diversify and effort > 0:
         rng = np.random.default_rng(0) if rng is None else rng
         a = improve(problem, search, np.where(out < 0, k, out), X, rng, deadline=deadline,
-                    effort=effort, info=info)
+                    effort=div_effort, info=info)
         a = np.where(a >= k, -1, a)
         if problem.is_feasible(a) and problem.objective_of(a) < problem.objective_of(out):
             out = a
