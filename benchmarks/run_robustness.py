@@ -6,7 +6,8 @@ and writes its document without the machine's folders (results folders, figures)
 wall time and the machine (cores, load average, date) it ran on. The robustness section of
 docs/reproduction.md renders its table from this file.
 
-Run: ``python benchmarks/run_robustness.py --workers 2`` (about 3 minutes on 2 free cores).
+Run: ``python benchmarks/run_robustness.py --workers 2`` (several minutes on 2 cores; the file
+records the run's wall time and machine).
 """
 
 from __future__ import annotations
