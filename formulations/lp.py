@@ -38,7 +38,8 @@ Lagrangian, the LP-guided constructions and the penalised local search); its ite
 budgets scale with ``repair_effort`` and it stops at ``time_limit`` with its best
 allocation. Nothing feasible although the LP is: ``fallback="none"`` gives status
 ``infeasible`` (not proven, the message says so); ``fallback="milp"`` calls the exact
-``milp`` with what is left of the time (``info["fallback"]``).
+``milp`` with what is left of the time (``info["fallback"]``). Nothing feasible when the
+time ran out: status ``limit`` without an allocation (nothing is proven).
 
 An infeasible LP proves the integer problem infeasible: status ``infeasible`` naming the
 evaders (:func:`allocopt.formulations.coalition.diagnose_infeasible`). A solver failure is status
@@ -389,8 +390,8 @@ class LPRelaxation(Formulation):
         status = prog.problem.status
         if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
             return "infeasible", None, None, None
-        if prog.x.value is None:
-            return "error", None, None, None
+        if prog.x.value is None:  # stopped by its limit before a point, or failed
+            return ("limit" if status == cp.USER_LIMIT else "error"), None, None, None
         cm = prog.cm
         X = np.zeros((m, k))
         X[cm.rows, cm.cols] = np.clip(prog.x.value, 0.0, 1.0)
@@ -460,6 +461,7 @@ class LPRelaxation(Formulation):
         tol = 1e-7 * (1.0 + float(np.abs(cost).max(initial=0.0)))
         rounds = 0
         converged = False
+        last = None  # (X, y_d, y_u) of the last round that gave a point
         while True:
             rounds += 1
             t_round = time.perf_counter()
@@ -472,14 +474,29 @@ class LPRelaxation(Formulation):
             self._run(prog, deadline)
             info["lp_status"] = prog.problem.status
             state, X, y_d, y_u = self._read(prog, problem, shift)
+            if state == "limit" and X is None:  # the time ran out inside the LP solver
+                info.update(cg_rounds=rounds, cg_columns=int(mask.sum()), cg_converged=False)
+                if last is not None:  # the previous round's solution and duals
+                    return _LP(*last, "limit", "time limit reached in the LP solver")
+                return _LP(None, None, None, "limit", "time limit reached in the LP solver")
             if state in ("infeasible", "error"):
                 if mask.sum() == fin.sum():
                     return _LP(None, None, None, state,
                                f"LP solver status {prog.problem.status}")
                 # the restricted program is too small: take every allowed pair
                 info["cg_fallback"] = "restricted LP infeasible; full column set"
+                # its build and solve take about this round's time per column: not when
+                # that would not fit in the time left (the caller returns a limit)
+                grow = fin.sum() / max(int(mask.sum()), 1)
                 mask = fin.copy()
+                now = time.perf_counter()
+                if now + (now - t_round) * grow > deadline:
+                    info.update(cg_rounds=rounds, cg_columns=int(mask.sum()),
+                                cg_converged=False)
+                    return _LP(None, None, None, "limit",
+                               "time limit reached before the full LP")
                 continue
+            last = (X, y_d, y_u)
             # pursuer duals of the restricted LP, recomputed: pi_i = max(0, -min_j rc_ij)
             rc = cost - lo_coef * y_d[None, :] + capm * y_u[None, :]
             rc_in = np.where(mask, rc, np.inf).min(axis=1)
@@ -492,7 +509,9 @@ class LPRelaxation(Formulation):
             primal = float((cost * X).sum())
             gap = (primal - lagrangian_bound(problem, y_d, y_u)) / max(abs(primal), 1e-12)
             info["cg_gap"] = gap
-            converged = not add.any() or gap <= self.params["cg_gap"]
+            # only an optimal restricted LP converges: a solve stopped by its limit gives a
+            # point that may be infeasible (HiGHS's simplex iterate; its gap can be negative)
+            converged = state == "optimal" and (not add.any() or gap <= self.params["cg_gap"])
             per = self.params["cg_add"]
             if not converged and per < k:  # each pursuer's most negative columns only
                 keep = np.argpartition(red, per - 1, axis=1)[:, :per]
@@ -616,12 +635,17 @@ class LPRelaxation(Formulation):
 
     def _fallback(self, problem, lp: _LP, bound: float, info: dict, deadline: float) -> Outcome:
         left = deadline - time.perf_counter()
-        if self.params["fallback"] == "none" or left <= 0:
-            why = "fallback none" if self.params["fallback"] == "none" else "no time left"
+        if left <= 0:  # the time ran out before a feasible allocation: a limit, not a verdict
+            info["fallback"] = "none"
+            return Outcome(None, "limit",
+                           f"time limit reached before a feasible allocation was found "
+                           f"({lp.message}); nothing is proven about feasibility",
+                           bound if np.isfinite(bound) else None, info)
+        if self.params["fallback"] == "none":
             info["fallback"] = "none"
             return Outcome(None, "infeasible",
                            "infeasible: the repair found no feasible allocation; not proven "
-                           f"infeasible ({why}; option fallback=milp calls the exact MILP)",
+                           "infeasible (fallback none; option fallback=milp calls the exact MILP)",
                            bound if np.isfinite(bound) else None, info)
         fb = MILP(time_limit=min(self.params["fallback_time_limit"], left)).solve(problem)
         info["fallback"] = f"milp: {fb.status}"

@@ -73,3 +73,19 @@ def test_lp_with_no_time_for_its_lp_answers_with_the_greedy_allocation(big):
     assert wall <= 0.5 * 1.1 + 1.0
     assert a.status == "limit" and big.is_feasible(a.assignment)
     assert np.isfinite(a.lower_bound) and a.lower_bound <= a.objective
+
+
+@pytest.mark.parametrize("solver", ["HIGHS", "CLARABEL"])
+def test_lp_out_of_time_before_any_allocation_is_a_limit_not_infeasible(solver):
+    """A large GAP whose restricted LP is infeasible (full column set next) and a limit too
+    short for any LP: the time runs out before anything feasible. That is status ``limit``
+    with a valid bound, never ``infeasible`` (which once came out: HiGHS stopped at its limit
+    and the call reported the feasible problem infeasible)."""
+    from allocopt.generators import random_gap
+
+    p = random_gap(80, 1600, "E", np.random.default_rng([0, 80, 1600, ord("E")]))
+    a, wall = _timed("lp", p, solver=solver, time_limit=0.3)
+    assert a.status == "limit", (a.status, a.message)
+    assert a.objective is None or p.is_feasible(a.assignment)  # no answer, or a valid one
+    assert a.lower_bound is None or np.isfinite(a.lower_bound)
+    assert wall <= 0.3 * 1.1 + 1.0
