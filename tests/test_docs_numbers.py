@@ -115,9 +115,9 @@ RENDERED = {  # page -> the docs_numbers calls its executed blocks make
     "experiments.md": ["results_load()"],
     "model.md": ["decay_run()", "decay_table()", "decay_claims()", "cost_speed()"],
     "simulator.md": ["decay_claims()", "sim_steps_table()", "sim_speed()", "sim_targets()"],
-    "formulations.md": ["large_scale_table()", "lp_run()", "lp_table()", "hungarian_speed()",
-                        "large_team()", "decentralised_speed()", "decentralised_table()",
-                        "milp_highs_claims()", "milp_highs_table()"],
+    "formulations.md": ["large_scale_table()", "lp_solver_table()", "lp_run()", "lp_table()",
+                        "hungarian_speed()", "large_team()", "decentralised_speed()",
+                        "decentralised_table()", "milp_highs_claims()", "milp_highs_table()"],
 }
 
 
@@ -598,6 +598,22 @@ def test_the_benchmarks_readme_milp_table_is_the_files(monkeypatch):
                                      "results/milp_highs.json: re-render it with "
                                      "python benchmarks/bench_milp_highs.py --table")
     assert "| GAP D 40x400 |" in block or doc["rows"][0]["instance"] in block
+
+
+def test_the_lp_solver_table_follows_the_file():
+    n = numbers()
+
+    def row(inst, solver, t):
+        return {"instance": inst, "solver": solver, "lp_time_s": t, "gap": 0.01,
+                "status": "feasible"}
+
+    doc = {"machine": {"cores": 2, "load_average_1_5_15": [1, 1, 1], "date": "2026-12-17"},
+           "quick": False, "rows": [row("a", "CLARABEL", 1.0), row("a", "HIGHS", 2.0),
+                                     row("b", "CLARABEL", 3.0), row("b", "HIGHS", 2.5)]}
+    text = n.lp_solver_table(doc)
+    assert "| a | 1.00 s | 1.00 % | feasible | 2.00 s |" in text
+    assert "faster with Clarabel on 1 and with HiGHS on 1 of 2 problems" in text
+    assert "smoke run" not in text and "smoke run" in n.lp_solver_table({**doc, "quick": True})
 
 
 def test_the_readme_states_no_time_but_where_it_is_measured():

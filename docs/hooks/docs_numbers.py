@@ -549,6 +549,31 @@ def large_scale_table(d: dict[str, Any] | None = None) -> str:
         f"\n\nMeasured by `python benchmarks/bench_large_scale.py` ({machine(d['machine'])}).")
 
 
+def lp_solver_table(d: dict[str, Any] | None = None) -> str:
+    """Clarabel against HiGHS for lp's LP phase (``benchmarks/bench_lp_solver.py``)."""
+    d = d or load("lp_solver")
+    by: dict[str, dict[str, dict[str, Any]]] = {}
+    for r in d["rows"]:
+        by.setdefault(r["instance"], {})[r["solver"]] = r
+    rows, faster = [], {"CLARABEL": 0, "HIGHS": 0}
+    for name, s in by.items():
+        c, h = s.get("CLARABEL"), s.get("HIGHS")
+        if c and h:
+            faster["CLARABEL" if c["lp_time_s"] <= h["lp_time_s"] else "HIGHS"] += 1
+        cells = [name]
+        for r in (c, h):
+            cells += ["-", "-", "-"] if r is None else [
+                f"{r['lp_time_s']:.2f} s", pct(r["gap"]), r["status"]]
+        rows.append(cells)
+    note = "" if not d.get("quick") else smoke("--quick", "python benchmarks/bench_lp_solver.py")
+    verdict = (f"The LP phase was faster with Clarabel on {faster['CLARABEL']} and with HiGHS "
+               f"on {faster['HIGHS']} of {len(by)} problems")
+    return md_table(["problem", "Clarabel: LP phase", "gap", "status", "HiGHS: LP phase",
+                     "gap", "status"], rows) + (
+        f"\n\n{verdict} (`python benchmarks/bench_lp_solver.py`, {machine(d['machine'])})"
+        f"{note}.")
+
+
 #: The issue-20 targets of ``lp`` on generated GAP (gap to its own bound, default options).
 GAP_TARGETS = {"mean": 0.005, "worst": 0.01}
 
