@@ -24,9 +24,9 @@ __all__ = ["COVER_DIVERSIFY_EFFORT", "COVER_SEARCH_EFFORT", "repair"]
 COVER_SEARCH_EFFORT = 0.03
 #: The diversification effort after the cover Lagrangian (its rounds and stall limit are
 #: scaled by it). Measured on ``random_coalition``: at full effort it took 2.5 x the time of
-#: the call without it at 1000 x 200 for 0.02 % lower costs (so a pursuit that re-allocates
-#: a thousand pursuers every few steps ran 3 x longer), 1.3 x at 200 x 50 for 0.09 %; at 0.25,
-#: about the time without it and 0.05 % at 200 x 50.
+#: the call without it at 1000 x 200 for 0.02 % lower costs (the 1000 x 200 pursuit of
+#: ``benchmarks/bench_large_team.py`` took 152 s instead of 96 s), 1.3 x at 200 x 50 for
+#: 0.09 %; at 0.25, about the time without it and 0.05 % at 200 x 50.
 COVER_DIVERSIFY_EFFORT = 0.25
 
 
