@@ -257,3 +257,26 @@ def check_min(**flags: tuple[int | None, int]) -> None:
         high = MAX_FLAG_VALUES.get(name, MAX_FLAG_VALUE)
         if value is not None and value > high:
             raise ConfigError(f"--{name.replace('_', '-')}", f"must be <= {high}", value)
+
+
+def call_guarded(formulation: str, timeout: float | None, fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` for formulation ``formulation``: in a child process killed
+    after ``timeout`` seconds when given (:func:`~allocopt.experiment.executors.call_isolated`;
+    ``fn`` must be importable), else here. The formulation's exit, KeyboardInterrupt or other
+    ``BaseException``, its death and its timeout are a
+    :class:`~allocopt.experiment.executors.RunFailed` naming it (exit 1); an ``Exception``
+    passes through unchanged."""
+    from ..experiment.executors import RunFailed, call_isolated
+    from ..experiment.tasks import error_text, reraise_if_signalled
+
+    try:
+        if timeout is not None:
+            return call_isolated(fn, *args, timeout=timeout, **kwargs)
+        return fn(*args, **kwargs)
+    except RunFailed as exc:
+        raise RunFailed(f"formulation '{formulation}': {exc}") from None
+    except Exception:
+        raise
+    except BaseException as exc:  # SystemExit, GeneratorExit, a plugin's KeyboardInterrupt
+        reraise_if_signalled(exc)
+        raise RunFailed(f"formulation '{formulation}': {error_text(exc)}") from None

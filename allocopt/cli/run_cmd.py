@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..errors import ConfigError, did_you_mean
 from ..io.files import check_output_path
 from .bench_cmd import add_run_timeout_flag, check_run_timeout_flag
-from .common import add_json_flag, check_min, emit_json, parse_pairs, report
+from .common import add_json_flag, call_guarded, check_min, emit_json, parse_pairs, report
 
 #: File types of ``--animate`` (Pillow writes animated GIF, PNG and WebP).
 ANIMATION_SUFFIXES = (".gif", ".png", ".apng", ".webp")
@@ -61,22 +61,10 @@ def simulate_guarded(timeout: float | None, formulation: str, *args, **kwargs):
     """:func:`allocopt.simulate` in a child process killed after ``timeout`` seconds (when
     given), else here; a formulation's exit, BaseException, death or timeout is a
     :class:`~allocopt.experiment.executors.RunFailed` naming it (exit 1)."""
-    from ..experiment.executors import RunFailed, call_isolated
-    from ..experiment.tasks import error_text, reraise_if_signalled
     from ..sim import simulate
 
-    try:
-        if timeout is not None:
-            return call_isolated(simulate, args[0], formulation, *args[1:], timeout=timeout,
-                                 **kwargs)
-        return simulate(args[0], formulation, *args[1:], **kwargs)
-    except RunFailed as exc:
-        raise RunFailed(f"formulation '{formulation}': {exc}") from None
-    except Exception:
-        raise
-    except BaseException as exc:  # SystemExit, GeneratorExit, a plugin's KeyboardInterrupt
-        reraise_if_signalled(exc)
-        raise RunFailed(f"formulation '{formulation}': {error_text(exc)}") from None
+    return call_guarded(formulation, timeout, simulate, args[0], formulation, *args[1:],
+                        **kwargs)
 
 
 def run(args) -> int:

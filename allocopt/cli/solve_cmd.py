@@ -10,7 +10,7 @@ from ..errors import ConfigError
 from ..io.matrices import read_matrix
 from ..registry import get_class
 from .bench_cmd import add_run_timeout_flag, check_run_timeout_flag
-from .common import add_json_flag, emit_json, format_matrix, parse_pairs, report
+from .common import add_json_flag, call_guarded, emit_json, format_matrix, parse_pairs, report
 
 
 def register(sub) -> None:
@@ -57,20 +57,7 @@ def solve_guarded(name: str, options: dict, problem: Any, timeout: float | None)
     ``timeout`` is given, else here. An exit, a KeyboardInterrupt or another
     ``BaseException`` the formulation raises, its death and its timeout are a
     :class:`~allocopt.experiment.executors.RunFailed` naming it (exit 1)."""
-    from ..experiment.executors import RunFailed, call_isolated
-    from ..experiment.tasks import error_text, reraise_if_signalled
-
-    try:
-        if timeout is not None:
-            return call_isolated(_solve_child, name, options, problem, timeout=timeout)
-        return _solve_child(name, options, problem)
-    except RunFailed as exc:
-        raise RunFailed(f"formulation '{name}': {exc}") from None
-    except Exception:
-        raise
-    except BaseException as exc:  # SystemExit, GeneratorExit, a plugin's KeyboardInterrupt
-        reraise_if_signalled(exc)
-        raise RunFailed(f"formulation '{name}': {error_text(exc)}") from None
+    return call_guarded(name, timeout, _solve_child, name, options, problem)
 
 
 def run(args) -> int:
