@@ -14,6 +14,7 @@ import argparse
 import json
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -21,31 +22,38 @@ import allocopt
 from allocopt.generators import random_gap
 
 
-def table(path: str) -> str:
-    """The markdown table of a results file of this script: per type and size, lp's gap to
-    its own bound with the diversification off (the repair alone, as in 0.1) and on, the
-    wall time and the load."""
-    rows = [json.loads(line) for line in open(path) if line.strip()]  # noqa: SIM115
-    key = {}
-    for r in rows:
-        key.setdefault((r["type"], r["m"], r["n"], r["seed"]), {})[r["diversify"]] = r
-    out = ["| type | agents x jobs | seed | gap off | gap on | objective off -> on | "
-           "wall s off / on | status on | load |", "|---|---|---|---|---|---|---|---|---|"]
-    gaps: dict[str, list[float]] = {"off": [], "on": []}
-    for (t, m, n, seed), d in sorted(key.items(), key=lambda x: (x[0][0], x[0][2], x[0][1])):
-        if "off" not in d or "on" not in d:
-            continue
-        off, on = d["off"], d["on"]
-        for mode, r in (("off", off), ("on", on)):
-            gaps[mode].append(r["gap"])
-        out.append(f"| {t} | {m} x {n} | {seed} | {off['gap']:.2%} | {on['gap']:.2%} | "
-                   f"{off['objective']:.0f} -> {on['objective']:.0f} | "
-                   f"{off['wall_s']:.0f} / {on['wall_s']:.0f} | {on['status']} | "
-                   f"{on['load1']:.0f} |")
-    if gaps["on"]:
-        out.append(f"| all | | | mean {np.mean(gaps['off']):.2%}, worst "
-                   f"{np.max(gaps['off']):.2%} | mean {np.mean(gaps['on']):.2%}, worst "
-                   f"{np.max(gaps['on']):.2%} | | | | |")
+def runs(path: str | Path) -> dict[tuple, dict[str, dict]]:
+    """``(type, agents, jobs, seed) -> {"off"|"on": row}`` of a results file of this script
+    (sorted by type, jobs, agents, seed; a later line of the same call wins)."""
+    out: dict[tuple, dict[str, dict]] = {}
+    for line in Path(path).read_text().splitlines():
+        if line.strip():
+            r = json.loads(line)
+            out.setdefault((r["type"], r["m"], r["n"], r["seed"]), {})[r["diversify"]] = r
+    return dict(sorted(out.items(), key=lambda x: (x[0][0], x[0][2], x[0][1], x[0][3])))
+
+
+def table(by_run: dict[tuple, dict[str, dict]]) -> str:
+    """The markdown table of :func:`runs` (the one docs/benchmarks.md shows): per type and
+    size, lp's gap to its own bound with its defaults (and with ``diversify: false`` when the
+    file has such runs), objective and bound, wall time, status and load."""
+
+    def pct(v: float) -> str:
+        return f"{100 * v:.2f} %"
+
+    with_off = any("off" in d for d in by_run.values())
+    head = (["type", "agents x jobs", "seed"] + (["gap, diversify off"] if with_off else [])
+            + ["gap (defaults)", "objective / bound", "wall s", "status", "load"])
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for (t, m, n, seed), d in by_run.items():
+        on, off = d.get("on"), d.get("off")
+        cells = ([t, f"{m} x {n}", str(seed)]
+                 + ([pct(off["gap"]) if off else "-"] if with_off else [])
+                 + [pct(on["gap"]) if on else "-",
+                    f"{on['objective']:.0f} / {on['bound']:.1f}" if on else "-",
+                    f"{on['wall_s']:.1f}" if on else "-", on["status"] if on else "-",
+                    f"{on['load1']:.1f}" if on else "-"])
+        out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out)
 
 
@@ -60,7 +68,7 @@ def main() -> None:
     ap.add_argument("--table", metavar="FILE", help="print the table of a results file, exit")
     args = ap.parse_args()
     if args.table:
-        print(table(args.table))
+        print(table(runs(args.table)))
         return
     out = open(args.out, "a") if args.out != "-" else None  # noqa: SIM115
     for size in args.sizes:

@@ -584,13 +584,9 @@ def test_the_gap_large_figures_follow_the_file():
     assert "not met: mean and worst" in text and "(D 40 x 400)" in text
 
 
-def test_the_benchmarks_readme_milp_table_is_the_files(monkeypatch):
+def test_the_benchmarks_readme_milp_table_is_the_files():
     """benchmarks/README.md shows milp against highspy direct as the results file has it."""
-    monkeypatch.syspath_prepend(str(RESULTS.parent))  # the script imports its sibling
-    spec = importlib.util.spec_from_file_location(
-        "bench_milp_highs", RESULTS.parent / "bench_milp_highs.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = numbers().bench_script("bench_milp_highs")
     doc = json.loads((RESULTS / "milp_highs.json").read_text())
     text = (RESULTS.parent / "README.md").read_text()
     block = text.split("<!-- milp_highs table: begin -->\n")[1].split(

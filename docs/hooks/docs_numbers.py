@@ -578,33 +578,30 @@ def lp_solver_table(d: dict[str, Any] | None = None) -> str:
 GAP_TARGETS = {"mean": 0.005, "worst": 0.01}
 
 
+def bench_script(name: str) -> Any:
+    """A script of ``benchmarks/`` as a module (its sibling ``measure_times`` importable):
+    where a script renders its own results file, the page prints what the script prints."""
+    import importlib.util
+    import sys
+
+    here = RESULTS.parent
+    if str(here) not in sys.path:
+        sys.path.append(str(here))
+    spec = importlib.util.spec_from_file_location(f"_bench_{name}", here / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def gap_large_runs(path: Path | None = None) -> dict[tuple, dict[str, dict[str, Any]]]:
     """``(type, agents, jobs, seed) -> {"off"|"on": row}`` of ``bench_gap_large.py``'s file."""
-    path = path or RESULTS / "gap_large_lp.jsonl"
-    runs: dict[tuple, dict[str, dict[str, Any]]] = {}
-    for line in path.read_text().splitlines():
-        if line.strip():
-            r = json.loads(line)
-            runs.setdefault((r["type"], r["m"], r["n"], r["seed"]), {})[r["diversify"]] = r
-    return dict(sorted(runs.items(), key=lambda x: (x[0][0], x[0][2], x[0][1], x[0][3])))
+    return bench_script("bench_gap_large").runs(path or RESULTS / "gap_large_lp.jsonl")
 
 
 def gap_large_table(runs: dict | None = None) -> str:
-    """lp on generated GAP C/D/E: the gap to its own bound, diversification off and on."""
+    """lp on generated GAP C/D/E: ``bench_gap_large.py --table``'s table of its file."""
     runs = gap_large_runs() if runs is None else runs
-    rows = []
-    with_off = any("off" in d for d in runs.values())
-    for (t, m, n, seed), d in runs.items():
-        on, off = d.get("on"), d.get("off")
-        rows.append([t, f"{m} x {n}", str(seed)]
-                    + ([pct(off["gap"]) if off else "-"] if with_off else [])
-                    + [pct(on["gap"]) if on else "-",
-                       f"{on['objective']:.0f} / {on['bound']:.1f}" if on else "-",
-                       f"{on['wall_s']:.1f}" if on else "-", on["status"] if on else "-",
-                       f"{on['load1']:.1f}" if on else "-"])
-    return md_table(["type", "agents x jobs", "seed"]
-                    + (["gap, diversify off"] if with_off else [])
-                    + ["gap (defaults)", "objective / bound", "wall s", "status", "load"], rows)
+    return bench_script("bench_gap_large").table(runs)
 
 
 def gap_large_claims(runs: dict | None = None) -> str:

@@ -21,7 +21,7 @@ import re
 from typing import Any
 
 from docs_numbers import (
-    RESULTS,
+    bench_script,
     interval,
     load,
     machine,
@@ -585,20 +585,6 @@ def sim_targets(d: dict[str, Any] | None = None) -> str:
 
 
 # --------------------------------------------------------------------------- formulations.md
-def _bench_script(name: str) -> Any:
-    """A script of ``benchmarks/`` as a module (its sibling ``measure_times`` importable)."""
-    import importlib.util
-    import sys
-
-    here = RESULTS.parent
-    if str(here) not in sys.path:
-        sys.path.append(str(here))
-    spec = importlib.util.spec_from_file_location(f"_bench_{name}", here / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def _objective(run: dict[str, Any]) -> float | None:
     return run.get("objective")
 
@@ -607,7 +593,7 @@ def milp_highs_table(d: dict[str, Any] | None = None) -> str:
     """``milp`` against highspy called directly (docs/formulations.md): the table
     ``benchmarks/README.md`` shows, printed by ``bench_milp_highs.py``'s own ``table``."""
     d = d or load("milp_highs")
-    return _bench_script("bench_milp_highs").table(d)
+    return bench_script("bench_milp_highs").table(d)
 
 
 def milp_highs_claims(d: dict[str, Any] | None = None) -> str:
