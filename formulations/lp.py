@@ -462,6 +462,12 @@ class LPRelaxation(Formulation):
         rounds = 0
         converged = False
         last = None  # (X, y_d, y_u) of the last round that gave a point
+
+        def out_of_time(message: str) -> _LP:
+            # stopped by the deadline between or inside rounds: the last point, if any
+            info.update(cg_rounds=rounds, cg_columns=int(mask.sum()), cg_converged=False)
+            return _LP(*(last or (None, None, None)), "limit", message)
+
         while True:
             rounds += 1
             t_round = time.perf_counter()
@@ -475,10 +481,7 @@ class LPRelaxation(Formulation):
             info["lp_status"] = prog.problem.status
             state, X, y_d, y_u = self._read(prog, problem, shift)
             if state == "limit" and X is None:  # the time ran out inside the LP solver
-                info.update(cg_rounds=rounds, cg_columns=int(mask.sum()), cg_converged=False)
-                if last is not None:  # the previous round's solution and duals
-                    return _LP(*last, "limit", "time limit reached in the LP solver")
-                return _LP(None, None, None, "limit", "time limit reached in the LP solver")
+                return out_of_time("time limit reached in the LP solver")
             if state in ("infeasible", "error"):
                 if mask.sum() == fin.sum():
                     return _LP(None, None, None, state,
@@ -487,14 +490,10 @@ class LPRelaxation(Formulation):
                 info["cg_fallback"] = "restricted LP infeasible; full column set"
                 # its build and solve take about this round's time per column: not when
                 # that would not fit in the time left (the caller returns a limit)
-                grow = fin.sum() / max(int(mask.sum()), 1)
-                mask = fin.copy()
                 now = time.perf_counter()
-                if now + (now - t_round) * grow > deadline:
-                    info.update(cg_rounds=rounds, cg_columns=int(mask.sum()),
-                                cg_converged=False)
-                    return _LP(None, None, None, "limit",
-                               "time limit reached before the full LP")
+                if now + (now - t_round) * fin.sum() / max(int(mask.sum()), 1) > deadline:
+                    return out_of_time("time limit reached before the full LP")
+                mask = fin.copy()
                 continue
             last = (X, y_d, y_u)
             # pursuer duals of the restricted LP, recomputed: pi_i = max(0, -min_j rc_ij)
